@@ -5,11 +5,14 @@ packages=(
   build-essential cmake pkg-config git        # toolchain
   pocl-opencl-icd ocl-icd-opencl-dev           # OpenCL on the CPU (PoCL) and the ICD loader
   opencl-c-headers opencl-clhpp-headers        # CL/cl.h and CL/opencl.hpp
-  libopenimageio-dev                           # OpenEXR/PNG/JPEG via OpenImageIO
+  libopenimageio-dev openimageio-tools         # OpenEXR/PNG/JPEG via OpenImageIO; its CMake
+                                               # config imports the tools (iconvert, oiiotool)
   nlohmann-json3-dev libcli11-dev              # scene JSON, command line
   googletest libgtest-dev libbenchmark-dev     # tests and benchmarks
+  libhalide14-0-dev                            # the Halide peer in the benchmarks
   python3-matplotlib                           # the benchmark's time-against-error plot
   clang-14 libclang-rt-14-dev oclgrind         # fuzzing (libFuzzer), kernel checking
+  debootstrap                                  # CI's fresh-machine stage
 )
 missing=()
 for package in "${packages[@]}"; do
