@@ -32,23 +32,18 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 find_package(OpenCL REQUIRED)                           # ocl-icd-opencl-dev, opencl-headers
 find_package(OpenCLHeaders REQUIRED)                    # opencl-c-headers
 find_package(OpenCLHeadersCpp REQUIRED)                 # opencl-clhpp-headers
-find_package(OpenImageIO CONFIG REQUIRED)               # libopenimageio-dev
-# Debian 12's OpenImageIO config names /usr/include/opencv4 even where OpenCV is not
-# installed; keep only the include directories that exist.
-foreach(target OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util)
-  foreach(property INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
-    get_target_property(directories ${target} ${property})
-    if(directories)
-      set(existing "")
-      foreach(directory IN LISTS directories)
-        if(EXISTS "${directory}")
-          list(APPEND existing "${directory}")
-        endif()
-      endforeach()
-      set_target_properties(${target} PROPERTIES ${property} "${existing}")
-    endif()
-  endforeach()
-endforeach()
+# OpenImageIO (libopenimageio-dev) by its header and libraries, not its CMake config:
+# Debian 12's config also imports OpenImageIO's command-line tools and stops configuring
+# where openimageio-tools (and the Qt it brings) is not installed, and it lists
+# /usr/include/opencv4 whether OpenCV is there or not. Its headers include Imath's half.
+find_path(OpenImageIO_INCLUDE_DIR OpenImageIO/imageio.h REQUIRED)
+find_library(OpenImageIO_LIBRARY OpenImageIO REQUIRED)
+find_library(OpenImageIO_Util_LIBRARY OpenImageIO_Util REQUIRED)
+find_package(Imath CONFIG REQUIRED)                     # libimath-dev, with OpenImageIO
+add_library(OpenImageIO::OpenImageIO INTERFACE IMPORTED)
+target_include_directories(OpenImageIO::OpenImageIO INTERFACE ${OpenImageIO_INCLUDE_DIR})
+target_link_libraries(OpenImageIO::OpenImageIO
+  INTERFACE ${OpenImageIO_LIBRARY} ${OpenImageIO_Util_LIBRARY} Imath::Imath)
 find_package(nlohmann_json 3 CONFIG REQUIRED)           # nlohmann-json3-dev
 find_package(CLI11 CONFIG REQUIRED)                     # libcli11-dev
 find_package(Threads REQUIRED)

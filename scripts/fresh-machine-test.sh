@@ -57,7 +57,14 @@ fi
 root=""
 mounted=()
 cleanup() {
-  local i
+  local i pid
+  # Whatever still runs inside the root (a command interrupted half-way) would keep its
+  # mounts busy.
+  if [ -n "$root" ]; then
+    for pid in /proc/[0-9]*; do
+      [ "$(readlink "$pid/root" 2>/dev/null)" = "$root" ] && kill -9 "${pid#/proc/}" 2>/dev/null
+    done
+  fi
   for ((i = ${#mounted[@]} - 1; i >= 0; i--)); do
     umount "${mounted[i]}" 2>/dev/null || umount -l "${mounted[i]}" 2>/dev/null || true
   done
@@ -94,12 +101,12 @@ for command in "${commands[@]}"; do
   step_done "new root"
 
   step "'$command'"
-  set +e
+  # In the background and waited for, so that an INT or TERM reaches the trap at once.
   chroot "$root" /usr/bin/env -i HOME=/root TERM=dumb LANG=C.UTF-8 \
     PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-    bash -c "cd /project && $command" </dev/null
-  rc=$?
-  set -e
+    bash -c "cd /project && $command" </dev/null &
+  rc=0
+  wait $! || rc=$?
   step_done "'$command' (exit $rc)"
   if ((rc != 0)); then
     echo "fresh-machine-test: '$command' failed with exit $rc on a fresh Debian 12 system" >&2

@@ -5,8 +5,7 @@ packages=(
   build-essential cmake pkg-config git        # toolchain
   pocl-opencl-icd ocl-icd-opencl-dev           # OpenCL on the CPU (PoCL) and the ICD loader
   opencl-c-headers opencl-clhpp-headers        # CL/cl.h and CL/opencl.hpp
-  libopenimageio-dev openimageio-tools         # OpenEXR/PNG/JPEG via OpenImageIO; its CMake
-                                               # config imports the tools (iconvert, oiiotool)
+  libopenimageio-dev                           # OpenEXR/PNG/JPEG via OpenImageIO
   nlohmann-json3-dev libcli11-dev              # scene JSON, command line
   googletest libgtest-dev libbenchmark-dev     # tests and benchmarks
   libhalide14-0-dev                            # the Halide peer in the benchmarks
