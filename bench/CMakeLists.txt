@@ -19,6 +19,47 @@ add_custom_command(
   COMMENT "Embedding the FMA peak kernel")
 
 add_library(phongcl_bench_support STATIC variants.cpp fma_peak.cpp ${FMA_PEAK_EMBEDDED})
+# The Halide peer (libhalide14-0-dev), where it is installed; without it the benchmarks
+# build and run without those rows.
+# Found by hand: Debian's HalideConfig.cmake loads LLVM's CMake config, which needs a C
+# compiler enabled and LLVM's own dependencies, none of which the JIT library needs.
+find_path(HALIDE_INCLUDE_DIR Halide.h PATH_SUFFIXES halide14)
+find_library(HALIDE_LIBRARY NAMES Halide14 Halide)
+if(HALIDE_INCLUDE_DIR AND HALIDE_LIBRARY)
+  message(STATUS "Halide: ${HALIDE_LIBRARY}")
+  # Ahead of time: the generator links Halide (and its LLVM 14) and runs at build time;
+  # the benchmarks link only the generated pipelines and runtime, since LLVM 14 and PoCL's
+  # LLVM 15 in one process crash in each other's symbols.
+  add_executable(halide_phong_generator halide_phong_generator.cpp)
+  target_include_directories(halide_phong_generator SYSTEM PRIVATE ${HALIDE_INCLUDE_DIR})
+  target_link_libraries(halide_phong_generator PRIVATE ${HALIDE_LIBRARY} ${CMAKE_DL_LIBS})
+  set(HALIDE_OUT ${CMAKE_CURRENT_BINARY_DIR}/halide)
+  set(HALIDE_PIPELINES halide_phong_pow halide_phong_fast_pow halide_phong_pow_materials
+                       halide_phong_fast_pow_materials)
+  set(HALIDE_OUTPUTS ${HALIDE_OUT}/halide_runtime.o)
+  foreach(pipeline IN LISTS HALIDE_PIPELINES)
+    list(APPEND HALIDE_OUTPUTS ${HALIDE_OUT}/${pipeline}.a ${HALIDE_OUT}/${pipeline}.h)
+  endforeach()
+  add_custom_command(
+    OUTPUT ${HALIDE_OUTPUTS}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${HALIDE_OUT}
+    COMMAND halide_phong_generator ${HALIDE_OUT}
+    DEPENDS halide_phong_generator
+    COMMENT "Compiling the Halide pipelines for this machine")
+  add_custom_target(halide_pipelines DEPENDS ${HALIDE_OUTPUTS})
+  target_sources(phongcl_bench_support PRIVATE halide_baseline.cpp)
+  add_dependencies(phongcl_bench_support halide_pipelines)
+  target_compile_definitions(phongcl_bench_support PUBLIC PHONGCL_HAVE_HALIDE)
+  target_include_directories(phongcl_bench_support SYSTEM PRIVATE ${HALIDE_INCLUDE_DIR} ${HALIDE_OUT})
+  foreach(pipeline IN LISTS HALIDE_PIPELINES)
+    target_link_libraries(phongcl_bench_support PRIVATE ${HALIDE_OUT}/${pipeline}.a)
+  endforeach()
+  # The runtime after the pipelines that call it.
+  target_link_libraries(phongcl_bench_support
+    PRIVATE ${HALIDE_OUT}/halide_runtime.o Threads::Threads ${CMAKE_DL_LIBS})
+else()
+  message(STATUS "Halide 14 not found: the benchmarks have no Halide rows")
+endif()
 target_compile_options(phongcl_bench_support PRIVATE ${PHONGCL_WARNINGS})
 target_compile_definitions(phongcl_bench_support PRIVATE
   CL_HPP_ENABLE_EXCEPTIONS CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120

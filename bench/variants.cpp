@@ -8,13 +8,37 @@
 namespace phongcl::bench {
 
 const std::vector<Variant>& all_variants() {
-  static const std::vector<Variant> variants = {Variant::reference,
-                                                Variant::precise,
-                                                Variant::fast,
-                                                Variant::baseline_scalar,
-                                                Variant::baseline_openmp_literal,
-                                                Variant::baseline_openmp_simd};
+  static const std::vector<Variant> variants = {
+      Variant::reference,
+      Variant::precise,
+      Variant::fast,
+      Variant::baseline_scalar,
+      Variant::baseline_openmp_literal,
+      Variant::baseline_openmp_simd,
+#ifdef PHONGCL_HAVE_HALIDE
+      Variant::halide_pow,
+      Variant::halide_fast_pow,
+#endif
+  };
   return variants;
+}
+
+bool is_phongcl(Variant variant) {
+  return variant == Variant::reference || variant == Variant::precise || variant == Variant::fast;
+}
+
+// Seconds of `repeat` runs of `run`, after one untimed run if `warm_up`.
+template <typename Run>
+std::vector<double> time_calls(int repeat, bool warm_up, Run&& run) {
+  if (warm_up) run();
+  std::vector<double> seconds;
+  for (int i = 0; i < repeat; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    run();
+    seconds.push_back(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  return seconds;
 }
 
 std::string to_string(Variant variant) {
@@ -31,6 +55,10 @@ std::string to_string(Variant variant) {
       return "baseline_openmp_literal";
     case Variant::baseline_openmp_simd:
       return "baseline_openmp_simd";
+    case Variant::halide_pow:
+      return "halide_pow";
+    case Variant::halide_fast_pow:
+      return "halide_fast_pow";
   }
   return "unknown";
 }
@@ -45,11 +73,18 @@ SceneAndGBuffer make_input(int size, int lights, float shininess) {
 }
 
 std::vector<double> Runner::time(Variant variant, const SceneAndGBuffer& input, int repeat,
-                                 Image& output, bool warm_up) {
+                                 Image& output, bool warm_up, Timing timing) {
   const GBuffer& gbuffer = input.gbuffer;
   const Scene& scene = input.scene;
-  if (variant == Variant::baseline_scalar || variant == Variant::baseline_openmp_literal ||
-      variant == Variant::baseline_openmp_simd) {
+  if (variant == Variant::halide_pow || variant == Variant::halide_fast_pow) {
+#ifdef PHONGCL_HAVE_HALIDE
+    HalideShader& halide = variant == Variant::halide_pow ? halide_pow_ : halide_fast_pow_;
+    return time_calls(repeat, warm_up, [&] { output = halide.shade(gbuffer, scene); });
+#else
+    throw Error("this benchmark was built without Halide");
+#endif
+  }
+  if (!is_phongcl(variant)) {
     const auto shade = variant == Variant::baseline_scalar           ? shade_baseline_scalar
                        : variant == Variant::baseline_openmp_literal ? shade_baseline_openmp_literal
                                                                      : shade_baseline_openmp_simd;
@@ -57,20 +92,15 @@ std::vector<double> Runner::time(Variant variant, const SceneAndGBuffer& input, 
         output.channels.size() != 3) {
       output = make_rgb_image(gbuffer.width, gbuffer.height);
     }
-    if (warm_up) shade(gbuffer, scene, output);
-    std::vector<double> seconds;
-    for (int run = 0; run < repeat; ++run) {
-      const auto start = std::chrono::steady_clock::now();
-      shade(gbuffer, scene, output);
-      seconds.push_back(
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    }
-    return seconds;
+    return time_calls(repeat, warm_up, [&] { shade(gbuffer, scene, output); });
   }
   ShadeOptions options;
   options.mode = variant == Variant::reference ? Mode::reference
                  : variant == Variant::precise ? Mode::precise
                                                : Mode::fast;
+  if (timing == Timing::whole) {
+    return time_calls(repeat, warm_up, [&] { output = context_.shade(gbuffer, scene, options); });
+  }
   std::vector<double> seconds =
       context_.time_shade(gbuffer, scene, options, repeat + (warm_up ? 1 : 0), &output);
   if (warm_up) seconds.erase(seconds.begin());

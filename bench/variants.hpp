@@ -1,10 +1,13 @@
-// What the benchmarks time: the three phongcl modes and the two plain C++ baselines, run
-// on the same input, with the flop count that turns their rates into GFLOP/s.
+// What the benchmarks time: the three phongcl modes, the plain C++ baselines and the
+// Halide peer (where Halide is installed), run on the same input, with the flop count that
+// turns their rates into GFLOP/s.
 #pragma once
 
 #include <phongcl/phongcl.hpp>
 #include <string>
 #include <vector>
+
+#include "halide_baseline.hpp"
 
 namespace phongcl::bench {
 
@@ -14,10 +17,14 @@ enum class Variant {
   fast,
   baseline_scalar,
   baseline_openmp_literal,  // the issue's `parallel for simd` over pixels, as written
-  baseline_openmp_simd      // the form GCC vectorizes: SIMD over blocks of pixels
+  baseline_openmp_simd,     // the form GCC vectorizes: SIMD over blocks of pixels
+  halide_pow,               // Halide 14, Halide::pow and 1 / sqrt
+  halide_fast_pow           // Halide 14, Halide::fast_pow and fast_inverse_sqrt
 };
+// Every variant this build has, reference first (the Halide ones only with Halide).
 const std::vector<Variant>& all_variants();
 std::string to_string(Variant variant);
+bool is_phongcl(Variant variant);  // reference, precise or fast
 
 // Flops per pixel·light, counted from SPEC section 2 with the per-pixel work (unit normal,
 // unit vector to the observer, ka * sum of intensities, the kd and ks products) outside
@@ -32,19 +39,26 @@ constexpr double flops_per_pixel_light = 45;
 // Spheres on a ground plane, one material, `lights` lights, `size` x `size` pixels.
 SceneAndGBuffer make_input(int size, int lights, float shininess);
 
-// Runs variants on inputs: phongcl ones are timed by Context::time_shade (kernel time),
-// baselines by a steady clock around the call.
+// How a run is timed. Whole: a steady clock around one whole call (for phongcl a
+// Context::shade, culling, transfers, kernel and read-back; for the baselines and Halide
+// their one function). Kernel: for phongcl the shading kernel's device time
+// (Context::time_shade, profiling events); the others have no kernel of their own and are
+// timed whole.
+enum class Timing { whole, kernel };
+
+// Runs variants on inputs.
 class Runner {
  public:
   Runner() = default;
   // Seconds of each of `repeat` timed runs, after one untimed run if `warm_up`; `output`
   // gets the last run's image.
   std::vector<double> time(Variant variant, const SceneAndGBuffer& input, int repeat, Image& output,
-                           bool warm_up = true);
+                           bool warm_up = true, Timing timing = Timing::kernel);
   const DeviceInfo& device() const { return context_.device(); }
 
  private:
   Context context_;
+  HalideShader halide_pow_{false}, halide_fast_pow_{true};
 };
 
 double median(std::vector<double> values);

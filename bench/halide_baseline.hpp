@@ -1,0 +1,25 @@
+// The peer a user would write instead of OpenCL: the Phong model (README, "The model") in
+// Halide 14, on the G-buffer planes in place, the way a Halide user schedules it (x
+// vectorized by the native width, rows in parallel, lights as an RDom), compiled ahead of
+// time by bench/halide_phong_generator.cpp. Built only where Halide is installed
+// (PHONGCL_HAVE_HALIDE).
+#pragma once
+
+#include <phongcl/types.hpp>
+
+namespace phongcl::bench {
+
+class HalideShader {
+ public:
+  // `fast`: Halide::fast_pow and fast_inverse_sqrt instead of pow and 1 / sqrt.
+  explicit HalideShader(bool fast);
+
+  // One whole call: a new R, G, B image of the G-buffer's size. Point lights without range
+  // and shininess > 0 only (what the benchmark inputs have).
+  Image shade(const GBuffer& gbuffer, const Scene& scene);
+
+ private:
+  bool fast_;
+};
+
+}  // namespace phongcl::bench

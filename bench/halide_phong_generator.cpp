@@ -1,0 +1,158 @@
+// Build-time generator of the Halide peer (bench/halide_baseline.hpp): defines the Phong
+// model in Halide 14 and compiles it ahead of time for this machine (Target "host"), four
+// pipelines (pow or fast_pow, one material or several) and one Halide runtime, into
+// OUTPUT_DIR. Ahead of time because Halide's JIT brings LLVM 14 into the process, whose
+// symbols collide with PoCL's LLVM 15: the benchmark process holds only the generated code.
+//
+//   halide_phong_generator OUTPUT_DIR
+#include <Halide.h>
+
+#include <iostream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using Halide::Expr;
+using Halide::Func;
+using Halide::ImageParam;
+using Halide::Param;
+using Halide::RDom;
+using Halide::Tuple;
+using Halide::Var;
+
+// One pipeline: its inputs, in the order of the generated function's arguments
+// (see halide_baseline.cpp), and its output Func.
+struct Pipeline {
+  ImageParam position_x{Halide::Float(32), 2, "position_x"},
+      position_y{Halide::Float(32), 2, "position_y"},
+      position_z{Halide::Float(32), 2, "position_z"};
+  ImageParam normal_x{Halide::Float(32), 2, "normal_x"}, normal_y{Halide::Float(32), 2, "normal_y"},
+      normal_z{Halide::Float(32), 2, "normal_z"};
+  ImageParam material_index{Halide::Int(32), 2, "material_index"};  // several materials only
+  ImageParam lights{Halide::Float(32), 2, "lights"};                // (x y z r g b, lights)
+  ImageParam materials{Halide::Float(32), 2, "materials"};  // (ka kd ks rgb, shininess; materials)
+  Param<float> observer_x{"observer_x"}, observer_y{"observer_y"}, observer_z{"observer_z"};
+  Param<float> background_r{"background_r"}, background_g{"background_g"},
+      background_b{"background_b"};
+  // Sum of I_m per channel.
+  Param<float> ambient_intensity_r{"ambient_intensity_r"},
+      ambient_intensity_g{"ambient_intensity_g"}, ambient_intensity_b{"ambient_intensity_b"};
+  Func out{"out"};
+  bool several_materials;
+
+  Pipeline(bool fast, bool several, const Halide::Target& target);
+  std::vector<Halide::Argument> arguments() const;
+};
+
+Pipeline::Pipeline(bool fast, bool several, const Halide::Target& target)
+    : several_materials(several) {
+  Var x("x"), y("y"), c("c"), xo("xo"), xi("xi");
+  auto inverse_length = [fast](Expr squared) {
+    return fast ? Halide::fast_inverse_sqrt(squared) : 1.0f / Halide::sqrt(squared);
+  };
+
+  // Per pixel, outside the light loop: the unit normal, the unit vector to the observer,
+  // whether the pixel has geometry and its material's coefficients.
+  Expr px = position_x(x, y), py = position_y(x, y), pz = position_z(x, y);
+  Expr nx = normal_x(x, y), ny = normal_y(x, y), nz = normal_z(x, y);
+  Expr normal_scale = inverse_length(nx * nx + ny * ny + nz * nz);
+  Expr ox = observer_x - px, oy = observer_y - py, oz = observer_z - pz;
+  Expr observer_scale = inverse_length(ox * ox + oy * oy + oz * oz);
+  Expr material =
+      several ? Halide::clamp(material_index(x, y), 0, materials.dim(1).extent() - 1) : Expr(0);
+  Expr geometry = Halide::is_finite(px) && Halide::is_finite(py) && Halide::is_finite(pz) &&
+                  Halide::is_finite(nx) && Halide::is_finite(ny) && Halide::is_finite(nz) &&
+                  (nx != 0 || ny != 0 || nz != 0);
+  if (several) geometry = geometry && material_index(x, y) >= 0;
+  Func surface("surface");
+  surface(x, y) = Tuple(nx * normal_scale, ny * normal_scale, nz * normal_scale,
+                        ox * observer_scale, oy * observer_scale, oz * observer_scale,
+                        materials(9, material), Halide::select(geometry, 1, 0));
+
+  // The light loop: sums of I_m diffuse_m and I_m specular_m per channel.
+  RDom light(0, lights.dim(1).extent(), "light");
+  Expr n_x = surface(x, y)[0], n_y = surface(x, y)[1], n_z = surface(x, y)[2];
+  Expr v_x = surface(x, y)[3], v_y = surface(x, y)[4], v_z = surface(x, y)[5];
+  Expr alpha = surface(x, y)[6];
+  Expr lx = lights(0, light) - px, ly = lights(1, light) - py, lz = lights(2, light) - pz;
+  Expr light_scale = inverse_length(lx * lx + ly * ly + lz * lz);
+  lx *= light_scale, ly *= light_scale, lz *= light_scale;
+  Expr cos_normal = n_x * lx + n_y * ly + n_z * lz;
+  Expr kx = 2 * cos_normal * n_x - lx, ky = 2 * cos_normal * n_y - ly,
+       kz = 2 * cos_normal * n_z - lz;
+  Expr cos_reflect = Halide::max(kx * v_x + ky * v_y + kz * v_z, 0.0f);
+  Expr lobe = fast ? Halide::fast_pow(cos_reflect, alpha) : Halide::pow(cos_reflect, alpha);
+  Expr lit = cos_normal > 0;
+  Expr diffuse = Halide::select(lit, cos_normal, 0.0f);
+  Expr specular = Halide::select(lit, lobe, 0.0f);
+  Func sums("sums");
+  sums(x, y) = Tuple(0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f);
+  std::vector<Expr> updated;
+  for (int channel = 0; channel < 3; ++channel) {
+    updated.push_back(sums(x, y)[channel] + diffuse * lights(3 + channel, light));
+  }
+  for (int channel = 0; channel < 3; ++channel) {
+    updated.push_back(sums(x, y)[3 + channel] + specular * lights(3 + channel, light));
+  }
+  sums(x, y) = Tuple(updated);
+
+  Expr ambient_intensity =
+      Halide::mux(c, {ambient_intensity_r, ambient_intensity_g, ambient_intensity_b});
+  Expr shaded =
+      materials(c, material) * ambient_intensity +
+      materials(3 + c, material) * Halide::mux(c, {sums(x, y)[0], sums(x, y)[1], sums(x, y)[2]}) +
+      materials(6 + c, material) * Halide::mux(c, {sums(x, y)[3], sums(x, y)[4], sums(x, y)[5]});
+  out(x, y, c) = Halide::select(surface(x, y)[7] != 0, shaded,
+                                Halide::mux(c, {background_r, background_g, background_b}));
+
+  // The schedule a Halide user writes: rows in parallel, x in vectors of the native width,
+  // the three channels of a vector together, the per-pixel terms and the light sums of a
+  // vector computed where it is stored.
+  const int width = target.natural_vector_size<float>();
+  out.bound(c, 0, 3)
+      .split(x, xo, xi, width)
+      .reorder(xi, c, xo, y)
+      .vectorize(xi)
+      .unroll(c)
+      .parallel(y);
+  surface.compute_at(out, xo).vectorize(x, width);
+  sums.compute_at(out, xo).vectorize(x, width);
+  sums.update().reorder(x, light.x).vectorize(x, width);
+  // Planar output (x, y, channel), as Image stores it.
+  out.output_buffer().dim(0).set_stride(1);
+}
+
+std::vector<Halide::Argument> Pipeline::arguments() const {
+  std::vector<Halide::Argument> arguments = {position_x, position_y, position_z,
+                                             normal_x,   normal_y,   normal_z};
+  if (several_materials) arguments.push_back(material_index);
+  for (const Halide::Argument& argument : std::vector<Halide::Argument>{
+           lights, materials, observer_x, observer_y, observer_z, background_r, background_g,
+           background_b, ambient_intensity_r, ambient_intensity_g, ambient_intensity_b}) {
+    arguments.push_back(argument);
+  }
+  return arguments;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::cerr << "usage: halide_phong_generator OUTPUT_DIR\n";
+    return 2;
+  }
+  const std::string dir = argv[1];
+  const Halide::Target target = Halide::get_host_target().with_feature(Halide::Target::NoRuntime);
+  for (bool fast : {false, true}) {
+    for (bool several : {false, true}) {
+      const std::string name = std::string("halide_phong_") + (fast ? "fast_pow" : "pow") +
+                               (several ? "_materials" : "");
+      Pipeline pipeline(fast, several, target);
+      pipeline.out.compile_to_static_library(dir + "/" + name, pipeline.arguments(), name, target);
+    }
+  }
+  Halide::compile_standalone_runtime(dir + "/halide_runtime.o",
+                                     target.without_feature(Halide::Target::NoRuntime));
+  return 0;
+}
