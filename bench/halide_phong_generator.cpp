@@ -107,18 +107,26 @@ Pipeline::Pipeline(bool fast, bool several, const Halide::Target& target)
                                 Halide::mux(c, {background_r, background_g, background_b}));
 
   // The schedule a Halide user writes: rows in parallel, x in vectors of the native width,
-  // the three channels of a vector together, the per-pixel terms and the light sums of a
-  // vector computed where it is stored.
+  // the three channels of a vector together, the per-pixel terms and the light sums
+  // computed where they are stored. Two vectors of pixels per step of the light loop, the
+  // fastest of the schedules tried (one vector per step, the per-pixel terms inlined or
+  // computed per row: 1.1 to 1.35x slower with pow; Debian's autoschedulers were slower
+  // still when the issue measured them).
   const int width = target.natural_vector_size<float>();
+  Var pair("pair"), lane("lane");
   out.bound(c, 0, 3)
-      .split(x, xo, xi, width)
+      .split(x, xo, xi, 2 * width)
       .reorder(xi, c, xo, y)
-      .vectorize(xi)
+      .vectorize(xi, width)
       .unroll(c)
       .parallel(y);
   surface.compute_at(out, xo).vectorize(x, width);
   sums.compute_at(out, xo).vectorize(x, width);
-  sums.update().reorder(x, light.x).vectorize(x, width);
+  sums.update()
+      .split(x, pair, lane, width)
+      .reorder(lane, pair, light.x)
+      .vectorize(lane)
+      .unroll(pair);
   // Planar output (x, y, channel), as Image stores it.
   out.output_buffer().dim(0).set_stride(1);
 }

@@ -1,12 +1,15 @@
-// The issue's table: each variant on the same input (default 512x512, 64 lights,
-// shininess 24.5 and 32), median of --repeat runs after a warm-up, as seconds,
-// pixel·lights/s, ratio to the OpenMP baseline, max relative error against reference,
-// GFLOP/s and share of the measured FMA peak. Prints the table and writes it as JSON.
+// The speed table against the peer: for each case (size, lights, shininess, materials),
+// phongcl precise and fast against Halide (Halide::pow and fast_pow) and the OpenMP
+// baseline. The headline is the whole call a user pays (for phongcl a Context::shade:
+// culling, transfers, kernel, read-back), with phongcl's kernel time as a second column;
+// every row carries its max relative error against mode reference. Variants are timed in
+// rounds, one run of each per round, after one warm-up each, so that the machine's slow
+// and fast moments fall on every variant alike. Prints the table and writes it as JSON.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -17,116 +20,172 @@
 
 namespace {
 
+using phongcl::bench::Timing;
 using phongcl::bench::Variant;
 
-struct Row {
-  Variant variant;
+struct Case {
+  std::string name;
+  int size;
+  int lights;
   float shininess;
-  double seconds;
-  double rate;
-  double max_rel_error;
+  int materials;  // 1, or several with per-pixel indices
+  bool with_openmp;
 };
 
-// The issue's goals: fast >= 6x (shininess 24.5) and >= 10x (32) the OpenMP baseline,
-// precise >= 2x at 24.5 within its 1e-5 bound; "" where the issue sets none.
-std::string goal(Variant variant, float shininess, double ratio, double error) {
-  if (variant == Variant::fast && (shininess == 24.5f || shininess == 32.0f)) {
-    const int wanted = shininess == 32.0f ? 10 : 6;
-    return ">= " + std::to_string(wanted) +
-           "x, <= 1e-3: " + (ratio >= wanted && error <= 1e-3 ? "met" : "NOT met");
-  }
-  if (variant == Variant::precise && shininess == 24.5f) {
-    return std::string(">= 2x, <= 1e-5: ") + (ratio >= 2 && error <= 1e-5 ? "met" : "NOT met");
-  }
-  return "";
+const std::vector<Case>& all_cases() {
+  static const std::vector<Case> cases = {
+      {"512", 512, 64, 24.5f, 1, true},           {"512-a32", 512, 64, 32.0f, 1, true},
+      {"512-materials", 512, 64, 24.5f, 4, true}, {"2048", 2048, 256, 24.5f, 1, false},
+      {"128", 128, 16, 24.5f, 1, true},
+  };
+  return cases;
+}
+
+struct Row {
+  std::string case_name;
+  Variant variant;
+  std::vector<double> whole;   // seconds of each round
+  std::vector<double> kernel;  // phongcl only
+  double max_rel_error = 0;
+};
+
+// The Halide row a variant is held against: pow for precise (and the baselines), fast_pow
+// for fast.
+Variant peer_of(Variant variant) {
+  return variant == Variant::fast ? Variant::halide_fast_pow : Variant::halide_pow;
+}
+
+// The issue's goal for a row, "" where it sets none.
+std::string goal(const Case& c, Variant variant, double ratio, double error) {
+  if (c.name == "128" || (variant != Variant::precise && variant != Variant::fast)) return "";
+  const double bound = variant == Variant::precise ? 1e-5 : 1e-3;
+  const char* verdict = ratio >= 2 ? "met (aim 2x)" : ratio >= 1.5 ? "met" : "NOT met";
+  return std::string(">= 1.5x within ") + (variant == Variant::precise ? "1e-5" : "1e-3") + ": " +
+         (error <= bound ? verdict : "NOT met (error)");
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"phongcl_ratios: phongcl against plain C++ baselines on one input"};
-  int size = 512, lights = 64, repeat = 5;
-  std::vector<float> shininess_values = {24.5f, 32.0f};
+  CLI::App app{"phongcl_ratios: whole-shade time of phongcl against Halide on the same inputs"};
+  int repeat = 7;
+  std::vector<std::string> case_names;
+  int size = 0, lights = 0;
   std::string out = "bench/results/ratios.json";
-  app.add_option("--size", size, "width and height of the synthetic G-buffer")
+  app.add_option("--cases", case_names,
+                 "cases to run (default all): 512, 512-a32, 512-materials, 2048, 128")
+      ->delimiter(',');
+  app.add_option("--size", size, "instead of the cases: one case of this width and height")
       ->check(CLI::PositiveNumber);
-  app.add_option("--lights", lights, "lights of the synthetic scene")->check(CLI::PositiveNumber);
-  app.add_option("--shininess", shininess_values, "shininess values")->delimiter(',');
-  app.add_option("--repeat", repeat, "timed runs per row (the median is reported)")
+  app.add_option("--lights", lights, "lights of the --size case (default 64)")
       ->check(CLI::PositiveNumber);
+  app.add_option("--repeat", repeat, "rounds (the median is reported)")->check(CLI::PositiveNumber);
   app.add_option("--out", out, "JSON output file");
   CLI11_PARSE(app, argc, argv);
+
+  std::vector<Case> cases;
+  if (size > 0) {
+    cases.push_back({std::to_string(size), size, lights > 0 ? lights : 64, 24.5f, 1, true});
+  } else {
+    for (const Case& c : all_cases()) {
+      if (case_names.empty() ||
+          std::find(case_names.begin(), case_names.end(), c.name) != case_names.end()) {
+        cases.push_back(c);
+      }
+    }
+    if (cases.empty()) {
+      std::cerr << "phongcl_ratios: no such case\n";
+      return 1;
+    }
+  }
 
   try {
     phongcl::bench::Runner runner;
     const phongcl::bench::FmaPeak peak = phongcl::bench::measure_fma_peak();
     std::vector<Row> rows;
-    phongcl::bench::ProgressBar progress(shininess_values.size() *
-                                         phongcl::bench::all_variants().size());
-    for (float shininess : shininess_values) {
-      const phongcl::SceneAndGBuffer input = phongcl::bench::make_input(size, lights, shininess);
-      const std::vector<Variant>& variants = phongcl::bench::all_variants();  // reference first
-      // One warm-up run each (program builds, first touches), which also gives the outputs
-      // compared; then the timed runs taken in turns, one run of each variant per round, so
-      // that the machine's slow and fast moments fall on every variant alike.
-      std::vector<phongcl::Image> outputs(variants.size());
-      std::vector<std::vector<double>> seconds(variants.size());
-      for (std::size_t v = 0; v < variants.size(); ++v) {
-        runner.time(variants[v], input, 1, outputs[v], /*warm_up=*/true);
+    phongcl::bench::ProgressBar progress(cases.size());
+    for (const Case& c : cases) {
+      const phongcl::SceneAndGBuffer input =
+          phongcl::bench::make_input(c.size, c.lights, c.shininess, c.materials);
+      std::vector<Variant> variants = {Variant::precise, Variant::fast};
+      if (c.with_openmp) variants.push_back(Variant::baseline_openmp_simd);
+      for (Variant v : phongcl::bench::all_variants()) {
+        if (v == Variant::halide_pow || v == Variant::halide_fast_pow) variants.push_back(v);
       }
-      phongcl::Image scratch;
+      phongcl::Image reference, scratch;
+      runner.time(Variant::reference, input, 1, reference, /*warm_up=*/false);
+      const std::size_t first = rows.size();
+      for (Variant v : variants) {
+        Row row{c.name, v, {}, {}, 0};
+        phongcl::Image output;
+        runner.time(v, input, 1, output, /*warm_up=*/false, Timing::whole);  // warm-up
+        row.max_rel_error = phongcl::compare_images(output, reference).max_relative;
+        rows.push_back(row);
+      }
       for (int round = 0; round < repeat; ++round) {
-        for (std::size_t v = 0; v < variants.size(); ++v) {
-          const std::vector<double> run = runner.time(variants[v], input, 1, scratch, false);
-          seconds[v].push_back(run.front());
+        for (std::size_t r = first; r < rows.size(); ++r) {
+          Row& row = rows[r];
+          row.whole.push_back(
+              runner.time(row.variant, input, 1, scratch, false, Timing::whole).front());
+          if (phongcl::bench::is_phongcl(row.variant)) {
+            row.kernel.push_back(
+                runner.time(row.variant, input, 1, scratch, false, Timing::kernel).front());
+          }
         }
       }
-      for (std::size_t v = 0; v < variants.size(); ++v) {
-        const double median = phongcl::bench::median(seconds[v]);
-        const double pixel_lights = double(input.gbuffer.pixel_count()) * lights;
-        rows.push_back({variants[v], shininess, median, pixel_lights / median,
-                        phongcl::compare_images(outputs[v], outputs.front()).max_relative});
-        progress.step();
-      }
+      progress.step();
     }
 
-    std::map<float, double> baseline_rate, literal_rate;
-    for (const Row& row : rows) {
-      if (row.variant == Variant::baseline_openmp_simd) baseline_rate[row.shininess] = row.rate;
-      if (row.variant == Variant::baseline_openmp_literal) literal_rate[row.shininess] = row.rate;
-    }
-    std::printf("%dx%d pixels, %d lights, median of %d runs, device %s\n", size, size, lights,
-                repeat, runner.device().name.c_str());
-    std::printf("FMA peak %.1f GFLOP/s (kernels/fma_peak.cl); %.0f flops per pixel·light\n",
-                peak.gflops, phongcl::bench::flops_per_pixel_light);
-    std::printf("%-23s %9s %11s %13s %9s %9s %12s %8s %7s  %s\n", "variant", "shininess", "seconds",
-                "pixel·lights/s", "x openmp", "x literal", "max rel err", "GFLOP/s", "% peak",
-                "issue goal (against x openmp)");
+    std::printf("median of %d rounds, device %s, FMA peak %.1f GFLOP/s (kernels/fma_peak.cl)\n",
+                repeat, runner.device().name.c_str(), peak.gflops);
+    std::printf(
+        "whole: one whole call (phongcl: Context::shade); kernel: phongcl's kernel alone; "
+        "x peer: Halide whole / this whole\n(pow for precise and the baseline, fast_pow "
+        "for fast); %% peak: nominal %.0f flops per pixel·light over the whole call\n",
+        phongcl::bench::flops_per_pixel_light);
+    std::printf("%-14s %-21s %9s %19s %9s %7s %11s %6s  %s\n", "case", "variant", "whole s",
+                "(min - max)", "kernel s", "x peer", "max rel err", "% peak", "goal");
     nlohmann::json json_rows = nlohmann::json::array();
     for (const Row& row : rows) {
-      const double ratio = row.rate / baseline_rate[row.shininess];
-      const double literal_ratio = row.rate / literal_rate[row.shininess];
-      const double gflops = row.rate * phongcl::bench::flops_per_pixel_light * 1e-9;
+      const Case& c = *std::find_if(cases.begin(), cases.end(),
+                                    [&](const Case& k) { return k.name == row.case_name; });
+      const double whole = phongcl::bench::median(row.whole);
+      const double kernel = row.kernel.empty() ? 0 : phongcl::bench::median(row.kernel);
+      double peer = 0;
+      for (const Row& other : rows) {
+        if (other.case_name == row.case_name && other.variant == peer_of(row.variant)) {
+          peer = phongcl::bench::median(other.whole);
+        }
+      }
+      const double ratio = peer > 0 ? peer / whole : 0;
+      const double pixel_lights = double(c.size) * c.size * c.lights;
+      const double peak_share =
+          pixel_lights * phongcl::bench::flops_per_pixel_light / whole * 1e-9 / peak.gflops;
       const std::string name = phongcl::bench::to_string(row.variant);
-      const std::string row_goal = goal(row.variant, row.shininess, ratio, row.max_rel_error);
-      std::printf("%-23s %9.1f %11.6f %14.4g %9.2f %9.2f %12.3g %8.2f %7.2f  %s\n", name.c_str(),
-                  double(row.shininess), row.seconds, row.rate, ratio, literal_ratio,
-                  row.max_rel_error, gflops, 100 * gflops / peak.gflops, row_goal.c_str());
-      json_rows.push_back({{"variant", name},
-                           {"shininess", row.shininess},
-                           {"seconds_median", row.seconds},
-                           {"pixel_lights_per_second", row.rate},
-                           {"ratio_to_baseline_openmp_simd", ratio},
-                           {"ratio_to_baseline_openmp_literal", literal_ratio},
+      const std::string row_goal = goal(c, row.variant, ratio, row.max_rel_error);
+      const std::string kernel_text = row.kernel.empty() ? "-" : std::to_string(kernel);
+      std::printf(
+          "%-14s %-21s %9.5f (%8.5f - %8.5f) %9s %7.2f %11.3g %6.1f  %s\n", row.case_name.c_str(),
+          name.c_str(), whole, *std::min_element(row.whole.begin(), row.whole.end()),
+          *std::max_element(row.whole.begin(), row.whole.end()), kernel_text.substr(0, 8).c_str(),
+          ratio, row.max_rel_error, 100 * peak_share, row_goal.c_str());
+      json_rows.push_back({{"case", row.case_name},
+                           {"width", c.size},
+                           {"height", c.size},
+                           {"lights", c.lights},
+                           {"shininess", c.shininess},
+                           {"materials", c.materials},
+                           {"variant", name},
+                           {"seconds_shade_median", whole},
+                           {"seconds_shade", row.whole},
+                           {"seconds_kernel_median", kernel},
+                           {"seconds_kernel", row.kernel},
+                           {"ratio_to_halide", ratio},
                            {"max_rel_error", row.max_rel_error},
-                           {"gflops", gflops},
-                           {"peak_share", gflops / peak.gflops},
+                           {"nominal_peak_share", peak_share},
                            {"issue_goal", row_goal}});
     }
-    const nlohmann::json json = {{"width", size},
-                                 {"height", size},
-                                 {"lights", lights},
-                                 {"repeat", repeat},
+    const nlohmann::json json = {{"repeat", repeat},
                                  {"device", runner.device().name},
                                  {"fma_peak_gflops", peak.gflops},
                                  {"flops_per_pixel_light", phongcl::bench::flops_per_pixel_light},

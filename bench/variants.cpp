@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 
 #include "baselines.hpp"
 
@@ -63,13 +64,39 @@ std::string to_string(Variant variant) {
   return "unknown";
 }
 
-SceneAndGBuffer make_input(int size, int lights, float shininess) {
+SceneAndGBuffer make_input(int size, int lights, float shininess, int materials) {
   SyntheticOptions options;
   options.width = size;
   options.height = size;
   options.light_count = lights;
   options.shininess = shininess;
-  return make_synthetic(options);
+  SceneAndGBuffer input = make_synthetic(options);
+  if (materials <= 1) return input;
+  // Bands of 2 world units along x, each with its own colours and shininess: most vectors
+  // of pixels share one material, those across a band's edge do not.
+  const Material base = input.scene.materials.front();
+  const float shininess_of[] = {shininess, 32.0f, 8.0f, 100.0f};
+  input.scene.materials.clear();
+  for (int m = 0; m < materials; ++m) {
+    Material material = base;
+    material.name = "band " + std::to_string(m);
+    for (int c = 0; c < 3; ++c) {
+      material.diffuse[c] = base.diffuse[(c + m) % 3];
+      material.specular[c] = base.specular[c] * (1.0f - 0.15f * float(m % 4));
+    }
+    material.shininess = shininess_of[m % 4];
+    input.scene.materials.push_back(material);
+  }
+  GBuffer& g = input.gbuffer;
+  g.material.assign(g.pixel_count(), 0);
+  for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+    const float x = g.position_x[i];
+    if (std::isfinite(x)) {
+      const int band = int(std::floor(x / 2));
+      g.material[i] = ((band % materials) + materials) % materials;
+    }
+  }
+  return input;
 }
 
 std::vector<double> Runner::time(Variant variant, const SceneAndGBuffer& input, int repeat,

@@ -36,8 +36,9 @@ bool is_phongcl(Variant variant);  // reference, precise or fast
 // The range falloff is not counted: the benchmark's lights have no range.
 constexpr double flops_per_pixel_light = 45;
 
-// Spheres on a ground plane, one material, `lights` lights, `size` x `size` pixels.
-SceneAndGBuffer make_input(int size, int lights, float shininess);
+// Spheres on a ground plane, `lights` lights, `size` x `size` pixels; one material, or
+// `materials` of different colours and shininess in bands across the scene.
+SceneAndGBuffer make_input(int size, int lights, float shininess, int materials = 1);
 
 // How a run is timed. Whole: a steady clock around one whole call (for phongcl a
 // Context::shade, culling, transfers, kernel and read-back; for the baselines and Halide

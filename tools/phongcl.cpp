@@ -121,6 +121,16 @@ void run_bench(phongcl::Context& context, const BenchInput& input, phongcl::Mode
   std::vector<double> seconds =
       context.time_shade(input.gbuffer, input.scene, options, repeat + 1, &image);
   seconds.erase(seconds.begin());
+  // Whole shades (what a user pays per call), without statistics, which wait per stage.
+  phongcl::ShadeOptions whole_options = options;
+  whole_options.stats = nullptr;
+  std::vector<double> shade_seconds;
+  for (int run = 0; run < repeat; ++run) {
+    const auto start = std::chrono::steady_clock::now();
+    image = context.shade(input.gbuffer, input.scene, whole_options);
+    shade_seconds.push_back(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
   phongcl::Image reference =
       mode == phongcl::Mode::reference
           ? image
@@ -131,6 +141,8 @@ void run_bench(phongcl::Context& context, const BenchInput& input, phongcl::Mode
   const double lights = double(input.scene.lights.size());
   const double seconds_median = median(seconds);
   const double seconds_min = *std::min_element(seconds.begin(), seconds.end());
+  const double shade_median = median(shade_seconds);
+  const double shade_min = *std::min_element(shade_seconds.begin(), shade_seconds.end());
   const double rate = seconds_median > 0 ? pixels * lights / seconds_median : 0;
   if (json) {
     nlohmann::json out = {{"input", input.name},
@@ -142,6 +154,8 @@ void run_bench(phongcl::Context& context, const BenchInput& input, phongcl::Mode
                           {"repeat", repeat},
                           {"seconds_median", seconds_median},
                           {"seconds_min", seconds_min},
+                          {"seconds_shade_median", shade_median},
+                          {"seconds_shade_min", shade_min},
                           {"seconds_cull", stats.seconds_cull},
                           {"pairs_total", stats.pairs_total},
                           {"pairs_evaluated", stats.pairs_evaluated},
@@ -155,6 +169,7 @@ void run_bench(phongcl::Context& context, const BenchInput& input, phongcl::Mode
     std::printf("%s: %zu pixels x %zu lights, mode %s, %d runs on %s\n", input.name.c_str(),
                 input.gbuffer.pixel_count(), input.scene.lights.size(), phongcl::to_string(mode),
                 repeat, context.device().name.c_str());
+    std::printf("  whole shade  median %.6f s  min %.6f s\n", shade_median, shade_min);
     std::printf("  kernel time  median %.6f s  min %.6f s  (light culling on the host %.6f s)\n",
                 seconds_median, seconds_min, stats.seconds_cull);
     std::printf("  pairs        %llu of %llu evaluated after culling\n",
