@@ -182,21 +182,19 @@ static inline realv accurate_cos(scaled_normal_t scaled, real light_x, real ligh
   return (sum + error) * scaled.inverse_length / distance;
 }
 
-#ifdef FAST
+#ifndef REAL_DOUBLE
 #define AS_INTV CAT(as_int, WIDTH)
 #define AS_REALV CAT(as_float, WIDTH)
 
-// log2(x) for x in (0, 1]: x = m 2^e with m in [0.75, 1.5) and log2(m) = t P(t),
-// t = m - 1, P a degree-6 fit with relative error below 1.2e-6. Subnormal x gives a
-// value below -126, which the lobe turns into 0 as it should. On AVX-512, getmant and
-// getexp give m and e in three instructions instead of eight.
-static inline realv fast_log2(realv x) {
-#if defined(__AVX512F__)
+// x = m 2^e with m in [0.75, 1.5), for x > 0 (a subnormal x gives e below -126). On
+// AVX-512, getmant and getexp give m and e in three instructions instead of eight.
+static inline realv split_mantissa(realv x, realv* e) {
+#if defined(__AVX512F__) && WIDTH == 16
   // Interval [0.75, 1.5) (3), sign of the source (0): imm 0b0011.
   realv m = __builtin_ia32_getmantps512_mask(x, 3, (realv)0, (ushort)0xffff, 4);
   // x = m' 2^getexp(x) with m' in [1, 2), and m is m' or m' / 2: e = getexp(x) - getexp(m).
-  realv e = __builtin_ia32_getexpps512_mask(x, (realv)0, (ushort)0xffff, 4) -
-            __builtin_ia32_getexpps512_mask(m, (realv)0, (ushort)0xffff, 4);
+  *e = __builtin_ia32_getexpps512_mask(x, (realv)0, (ushort)0xffff, 4) -
+       __builtin_ia32_getexpps512_mask(m, (realv)0, (ushort)0xffff, 4);
 #else
   intv bits = AS_INTV(x);
   intv exponent = (bits >> 23) - 127;
@@ -204,8 +202,19 @@ static inline realv fast_log2(realv x) {
   intv high = m >= 1.5f;  // -1 where true
   m = select(m, m * 0.5f, high);
   exponent -= high;
-  realv e = convert_float16(exponent);
+  *e = CAT(convert_, REALV)(exponent);
 #endif
+  return m;
+}
+#endif
+
+#ifdef FAST
+// log2(x) for x in (0, 1]: x = m 2^e (split_mantissa) and log2(m) = t P(t), t = m - 1,
+// P a degree-6 fit with relative error below 1.2e-6. Subnormal x gives a value below
+// -126, which the lobe turns into 0 as it should.
+static inline realv fast_log2(realv x) {
+  realv e;
+  realv m = split_mantissa(x, &e);
   realv t = m - 1;
   realv p = fma(fma(fma(fma(fma(fma(0.11998387f, t, -0.24276374f), t, 0.2982907f), t,
                                 -0.36154732f), t, 0.4806241f), t, -0.72132826f), t,
@@ -299,12 +308,65 @@ static inline realv specular_lobe(realv cos_reflect, realv shininess) {
 #endif
 }
 #else
+#ifdef REAL_DOUBLE
+static inline realv log_one_minus(realv s) { return log1p(-s); }
+static inline realv exp_nonpositive(realv x) { return exp(x); }
+#else
+// 1 / x for x in [1.75, 2.5]: on AVX-512 the 14-bit estimate and one Newton step (about
+// one ulp), which is all the caller needs, where a division takes several times longer.
+static inline realv reciprocal(realv x) {
+#if defined(__AVX512F__) && WIDTH == 16
+  realv estimate = __builtin_ia32_rcp14ps512_mask(x, (realv)0, (ushort)0xffff);
+  return estimate * fma(-x, estimate, 2.0f);
+#else
+  return (realv)1 / x;
+#endif
+}
+
+// log(1 - s) for s in [0, 1), within a few ulps of the result also for tiny s. u = 1 - s
+// is rounded, but 1 - s = u + c exactly with c = (1 - u) - s (Sterbenz: both
+// subtractions are exact), and log(u + c) = log(u) + c / u to far below an ulp. With
+// u = m 2^e (m in [0.75, 1.5)), log(m) = 2 atanh(f), f = (m - 1) / (m + 1) in
+// [-1/7, 1/5], whose odd series in f is cut after f^13 (truncation below 3e-10).
+static inline realv log_one_minus(realv s) {
+  const real ln2_hi = 0x1.62e4p-1f, ln2_lo = 0x1.7f7d1cp-20f;  // ln 2 = hi + lo, hi e exact
+  realv u = 1 - s;
+  realv c = ((realv)1 - u) - s;
+  realv e;
+  realv m = split_mantissa(u, &e);
+  realv f = (m - 1) * reciprocal(m + 1);
+  realv z = f * f;
+  realv series =
+      fma(fma(fma(fma(fma(fma(0x1.3b13b2p-3f, z, 0x1.745d18p-3f), z, 0x1.c71c72p-3f), z,
+                      0x1.24924ap-2f), z, 0x1.99999ap-2f), z, 0x1.555556p-1f), z, 2.0f);
+  // c / u with u in [0.5, 1] where c != 0 (else c is 0): c (2 - u) is off by (1 - u)^2 of c.
+  realv small_terms = fma(e, ln2_lo, fma(c, (realv)2 - u, f * series));
+  return fma(e, ln2_hi, small_terms);
+}
+
+// e^x for x in [-87, 0]: x = n ln 2 + r with |r| <= ln 2 / 2 (Cody and Waite), e^r by its
+// Taylor polynomial of degree 7 (truncation below 6e-9), 2^n from the exponent bits.
+// Adding 1.5 * 2^23 rounds x / ln 2 to the nearest integer in one addition.
+static inline realv exp_nonpositive(realv x) {
+  const real ln2_hi = 0x1.62e4p-1f, ln2_lo = 0x1.7f7d1cp-20f;
+  const real round_shift = 0x1.8p23f;
+  realv shifted = fma(x, (realv)0x1.715476p+0f, (realv)round_shift);  // n in the low bits
+  realv n = shifted - round_shift;
+  realv r = fma(-n, (realv)ln2_lo, fma(-n, (realv)ln2_hi, x));
+  realv p = fma(fma(fma(fma(fma(fma(fma(0x1.a01a02p-13f, r, 0x1.6c16c2p-10f), r,
+                                        0x1.111112p-7f), r, 0x1.555556p-5f), r,
+                                0x1.555556p-3f), r, 0.5f), r, 1.0f), r, 1.0f);
+  realv scale = AS_REALV((AS_INTV(shifted) - AS_INTV((realv)round_shift) + 127) << 23);
+  return p * scale;
+}
+#endif
+
 // From s = 1 - cos >= 0, s < 1: computing s = |k - v|^2 / 2 keeps cos^alpha accurate near
 // cos = 1 at high shininess, where 1 - cos rounded in float would be off by alpha ulps.
 static inline realv specular_lobe(realv s, realv shininess) {
   const real smallest_exponent = -86;  // e^-86 is about 4.5e-38
-  realv exponent = shininess * log1p(-s);
-  realv lobe = exp(fmax(exponent, smallest_exponent));
+  realv exponent = shininess * log_one_minus(s);
+  realv lobe = exp_nonpositive(fmax(exponent, smallest_exponent));
   return select(lobe, (realv)0, exponent < smallest_exponent);
 }
 #endif
