@@ -226,7 +226,8 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
   const PackedScene packed = pack_scene(scene);
 
   const auto cull_start = std::chrono::steady_clock::now();
-  job.tiles = build_tile_lights(gbuffer, packed.kept_lights, scene.materials, options.tolerance);
+  job.tiles = build_tile_lights(gbuffer, packed.kept_lights, scene.materials, options.tolerance,
+                                options.culling, options.stats != nullptr);
   if (options.stats != nullptr) {
     options.stats->pairs_total = job.tiles.pairs_total;
     options.stats->pairs_evaluated = job.tiles.pairs_evaluated;

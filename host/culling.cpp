@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
 #include <phongcl/error.hpp>
@@ -38,9 +39,9 @@ void parallel_ranges(std::size_t count, Body body) {
 struct TileBounds {
   std::uint32_t pixels = 0;           // with geometry
   Vec3d low{}, high{};                // bounding box of the positions
-  Vec3d normal_low{}, normal_high{};  // bounding box of the unit normals
-  double plane_offset = -std::numeric_limits<double>::infinity();  // max of -n . p
-  double plane_scale = 0;                                          // max of |n . p|
+  Vec3d normal_low{}, normal_high{};  // bounding box of the normals N as stored
+  double plane_offset = -std::numeric_limits<double>::infinity();  // max of -N . p
+  double plane_scale = 0;                                          // max of sum |N_c p_c|
   std::array<double, 3> ambient_low{}, direct_high{};              // min ka and max (kd + ks)
 };
 
@@ -74,50 +75,143 @@ double distance_to_box(const Vec3d& point, const Vec3d& low, const Vec3d& high) 
   return std::sqrt(squared);
 }
 
+// Four floats at a time (GCC's vector extensions: SSE on x86, NEON on Arm), selects as
+// bit operations so that GCC and clang read them alike.
+typedef float Floats __attribute__((vector_size(16)));
+typedef std::int32_t Ints __attribute__((vector_size(16)));
+constexpr int kLanes = 4;
+
+Floats select(Ints mask, Floats if_true, Floats if_false) {
+  return reinterpret_cast<Floats>((mask & reinterpret_cast<Ints>(if_true)) |
+                                  (~mask & reinterpret_cast<Ints>(if_false)));
+}
+Floats min(Floats a, Floats b) { return select(a < b, a, b); }
+Floats max(Floats a, Floats b) { return select(a > b, a, b); }
+Floats absolute(Floats a) {
+  return reinterpret_cast<Floats>(reinterpret_cast<Ints>(a) & 0x7fffffff);
+}
+Ints is_finite(Floats a) { return (a - a) == 0; }  // NaN for NaN and infinities
+
+// `count` (1 to 4) values from `values`, the other lanes `fill`.
+template <typename Vector, typename Value>
+Vector load(const Value* values, int count, Value fill) {
+  Vector v;
+  if (count == kLanes) {
+    std::memcpy(&v, values, sizeof v);
+  } else {
+    for (int lane = 0; lane < kLanes; ++lane) v[lane] = lane < count ? values[lane] : fill;
+  }
+  return v;
+}
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+const Floats inf = {kInf, kInf, kInf, kInf};
+
+// Running bounds of one tile's pixels, lane by lane.
+struct LaneBounds {
+  Floats low[3] = {inf, inf, inf}, high[3] = {-inf, -inf, -inf};
+  Floats normal_low[3] = {inf, inf, inf}, normal_high[3] = {-inf, -inf, -inf};
+  Floats plane_offset = -inf;  // max of -N . p
+  Floats plane_scale = {};     // max of sum |N_c p_c|
+  Ints pixels = {};            // with geometry
+};
+
+// Bounds of each tile's pixels; with row_step > 1 only of every row_step-th row (for
+// estimates).
 std::vector<TileBounds> tile_bounds(const GBuffer& gbuffer, const TileLights& tiles,
-                                    const std::vector<Material>& materials) {
+                                    const std::vector<Material>& materials, int row_step = 1) {
   std::vector<TileBounds> bounds(std::size_t(tiles.tiles_x) * std::size_t(tiles.tiles_y));
+  const bool per_pixel_materials = materials.size() > 1 && !gbuffer.material.empty();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const int side = 1 << tiles.tile_shift;
   // Each thread takes whole rows of tiles, so no two write the same bounds.
-  parallel_ranges(
-      std::size_t(tiles.tiles_y), [&](std::size_t first_tile_row, std::size_t end_tile_row) {
-        const int first_row = int(first_tile_row) << tiles.tile_shift;
-        const int end_row = std::min(gbuffer.height, int(end_tile_row) << tiles.tile_shift);
-        for (int y = first_row; y < end_row; ++y) {
-          for (int x = 0; x < gbuffer.width; ++x) {
+  parallel_ranges(std::size_t(tiles.tiles_y), [&](std::size_t first_tile_row,
+                                                  std::size_t end_tile_row) {
+    std::vector<char> seen(materials.size(), 0);  // materials met in the current tile
+    for (int ty = int(first_tile_row); ty < int(end_tile_row); ++ty) {
+      for (int tx = 0; tx < tiles.tiles_x; ++tx) {
+        LaneBounds lanes;
+        std::vector<std::int32_t> tile_materials;
+        const int x_end = std::min(gbuffer.width, (tx + 1) * side);
+        const int y_end = std::min(gbuffer.height, (ty + 1) * side);
+        for (int y = ty * side; y < y_end; y += row_step) {
+          for (int x = tx * side; x < x_end; x += kLanes) {
+            const int n = std::min(kLanes, x_end - x);
             const std::size_t i = std::size_t(y) * std::size_t(gbuffer.width) + std::size_t(x);
-            if (is_background_pixel(gbuffer, i)) continue;
-            TileBounds& b = bounds[std::size_t(tiles.tile_of(x, y))];
-            const Vec3d p{gbuffer.position_x[i], gbuffer.position_y[i], gbuffer.position_z[i]};
-            Vec3d n{gbuffer.normal_x[i], gbuffer.normal_y[i], gbuffer.normal_z[i]};
-            // Float inputs cannot overflow a double sum of squares (hypot is far slower).
-            const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-            for (double& c : n) c /= length;
-            const Material& m =
-                materials[std::size_t(gbuffer.material.empty() ? 0 : gbuffer.material[i])];
-            if (b.pixels++ == 0) {
-              b.low = b.high = p;
-              b.normal_low = b.normal_high = n;
-              b.ambient_low = {m.ambient[0], m.ambient[1], m.ambient[2]};
+            const Floats p[3] = {load<Floats>(&gbuffer.position_x[i], n, nan),
+                                 load<Floats>(&gbuffer.position_y[i], n, nan),
+                                 load<Floats>(&gbuffer.position_z[i], n, nan)};
+            const Floats normal[3] = {load<Floats>(&gbuffer.normal_x[i], n, nan),
+                                      load<Floats>(&gbuffer.normal_y[i], n, nan),
+                                      load<Floats>(&gbuffer.normal_z[i], n, nan)};
+            // The kernel's background rule (is_background_pixel).
+            Ints geometry = is_finite(p[0]) & is_finite(p[1]) & is_finite(p[2]) &
+                            is_finite(normal[0]) & is_finite(normal[1]) & is_finite(normal[2]) &
+                            ((normal[0] != 0) | (normal[1] != 0) | (normal[2] != 0));
+            if (!gbuffer.material.empty()) {
+              const Ints material = load<Ints>(&gbuffer.material[i], n, std::int32_t{-1});
+              geometry &= material >= 0;
+              for (int lane = 0; per_pixel_materials && lane < n; ++lane) {
+                if (geometry[lane] && !seen[std::size_t(material[lane])]) {
+                  seen[std::size_t(material[lane])] = 1;
+                  tile_materials.push_back(material[lane]);
+                }
+              }
             }
             for (int c = 0; c < 3; ++c) {
-              b.low[c] = std::min(b.low[c], p[c]);
-              b.high[c] = std::max(b.high[c], p[c]);
-              b.normal_low[c] = std::min(b.normal_low[c], n[c]);
-              b.normal_high[c] = std::max(b.normal_high[c], n[c]);
-              b.ambient_low[c] = std::min(b.ambient_low[c], double(m.ambient[c]));
-              b.direct_high[c] =
-                  std::max(b.direct_high[c], double(m.diffuse[c]) + double(m.specular[c]));
+              lanes.low[c] = min(lanes.low[c], select(geometry, p[c], inf));
+              lanes.high[c] = max(lanes.high[c], select(geometry, p[c], -inf));
+              lanes.normal_low[c] = min(lanes.normal_low[c], select(geometry, normal[c], inf));
+              lanes.normal_high[c] = max(lanes.normal_high[c], select(geometry, normal[c], -inf));
             }
-            const double n_dot_p = n[0] * p[0] + n[1] * p[1] + n[2] * p[2];
-            b.plane_offset = std::max(b.plane_offset, -n_dot_p);
-            b.plane_scale = std::max(b.plane_scale, std::fabs(n_dot_p));
+            const Floats n_dot_p = normal[0] * p[0] + normal[1] * p[1] + normal[2] * p[2];
+            const Floats terms = absolute(normal[0] * p[0]) + absolute(normal[1] * p[1]) +
+                                 absolute(normal[2] * p[2]);
+            lanes.plane_offset = max(lanes.plane_offset, select(geometry, -n_dot_p, -inf));
+            lanes.plane_scale = max(lanes.plane_scale, select(geometry, terms, Floats{}));
+            lanes.pixels -= geometry;  // -1 per pixel with geometry
           }
         }
-      });
+        TileBounds& b = bounds[std::size_t(ty) * std::size_t(tiles.tiles_x) + std::size_t(tx)];
+        for (int lane = 0; lane < kLanes; ++lane) b.pixels += std::uint32_t(lanes.pixels[lane]);
+        if (b.pixels == 0) continue;
+        b.plane_scale = 0;
+        for (int lane = 0; lane < kLanes; ++lane) {
+          b.plane_offset = std::max(b.plane_offset, double(lanes.plane_offset[lane]));
+          b.plane_scale = std::max(b.plane_scale, double(lanes.plane_scale[lane]));
+        }
+        // N . p was rounded in float: at most 3 roundings of the sum of its terms' sizes.
+        b.plane_offset += 4e-7 * b.plane_scale;
+        for (int c = 0; c < 3; ++c) {
+          b.low[c] = b.normal_low[c] = std::numeric_limits<double>::infinity();
+          b.high[c] = b.normal_high[c] = -std::numeric_limits<double>::infinity();
+          for (int lane = 0; lane < kLanes; ++lane) {
+            b.low[c] = std::min(b.low[c], double(lanes.low[c][lane]));
+            b.high[c] = std::max(b.high[c], double(lanes.high[c][lane]));
+            b.normal_low[c] = std::min(b.normal_low[c], double(lanes.normal_low[c][lane]));
+            b.normal_high[c] = std::max(b.normal_high[c], double(lanes.normal_high[c][lane]));
+          }
+        }
+        if (!per_pixel_materials) tile_materials = {0};
+        bool first = true;
+        for (std::int32_t index : tile_materials) {
+          seen[std::size_t(index)] = 0;
+          const Material& m = materials[std::size_t(index)];
+          for (int c = 0; c < 3; ++c) {
+            const double ambient = m.ambient[c], direct = double(m.diffuse[c]) + m.specular[c];
+            b.ambient_low[c] = first ? ambient : std::min(b.ambient_low[c], ambient);
+            b.direct_high[c] = first ? direct : std::max(b.direct_high[c], direct);
+          }
+          first = false;
+        }
+      }
+    }
+  });
   return bounds;
 }
 
-// Upper bound of n . (L - p) over the tile's pixels, and the size of its terms.
+// Upper bound of N . (L - p) over the tile's pixels, and the size of its terms. N is the
+// G-buffer's normal as stored: the sign of N . (L - p) does not depend on its length.
 bool behind_every_surface(const TileBounds& b, const Vec3d& light) {
   double bound = b.plane_offset, scale = b.plane_scale;
   for (int c = 0; c < 3; ++c) {
@@ -218,8 +312,67 @@ bool is_background_pixel(const GBuffer& g, std::size_t i) {
          (!g.material.empty() && g.material[i] < 0);
 }
 
+namespace {
+
+// What culling costs and saves, in nanoseconds of a shade's wall time on this project's
+// 2-core AVX-512 development machine (only their ratios matter): the per-pixel bounds pass,
+// one light tested against one tile, and the kernel's cost of a pixel-light pair that lies
+// behind the surface (it stops after cos(theta_n)).
+constexpr double kBoundsPerPixel = 3.2;
+constexpr double kTestPerTileLight = 6;
+constexpr double kUnlitPair = 0.2;
+// Rows of the image the estimate reads: one in this many.
+constexpr int kEstimateRowStep = 8;
+
+// Whether exact culling of unranged lights (behind every surface of a tile) saves more
+// than it costs, judged from every kEstimateRowStep-th row of the image: the lights
+// behind every surface of each block of 128 x 128 pixels of those rows, weighed against
+// the cost of the whole pass. The estimate only decides; the culling itself stays exact.
+bool back_face_culling_pays(const GBuffer& gbuffer, const std::vector<Light>& lights,
+                            const std::vector<Material>& materials, int tile_shift) {
+  TileLights sampled;
+  sampled.tile_shift = 7;
+  const int side = 1 << sampled.tile_shift;
+  sampled.tiles_x = (gbuffer.width + side - 1) / side;
+  sampled.tiles_y = (gbuffer.height + side - 1) / side;
+  const std::vector<TileBounds> blocks = tile_bounds(gbuffer, sampled, materials, kEstimateRowStep);
+  double culled_pairs = 0;
+  for (const TileBounds& block : blocks) {
+    for (const Light& light : lights) {
+      if (block.pixels > 0 && !may_reach(block, light)) culled_pairs += block.pixels;
+    }
+  }
+  culled_pairs *= kEstimateRowStep;
+  const double pixels = double(gbuffer.pixel_count());
+  const double tiles = pixels / double(std::uint64_t(1) << (2 * tile_shift));
+  return culled_pairs * kUnlitPair >
+         pixels * kBoundsPerPixel + tiles * double(lights.size()) * kTestPerTileLight;
+}
+
+// The whole image as one tile holding every light: tile_shift 30 puts every pixel of the
+// largest allowed image in tile 0.
+TileLights one_tile(const GBuffer& gbuffer, std::size_t light_count, bool count_pairs) {
+  TileLights tiles;
+  tiles.tile_shift = 30;
+  tiles.tiles_x = tiles.tiles_y = 1;
+  tiles.lights.resize(light_count);
+  std::iota(tiles.lights.begin(), tiles.lights.end(), 0);
+  tiles.offsets = {0, int32_t(light_count)};
+  if (count_pairs) {
+    std::uint64_t pixels = 0;
+    for (std::size_t i = 0; i < gbuffer.pixel_count(); ++i) {
+      pixels += is_background_pixel(gbuffer, i) ? 0 : 1;
+    }
+    tiles.pairs_total = tiles.pairs_evaluated = pixels * light_count;
+  }
+  return tiles;
+}
+
+}  // namespace
+
 TileLights build_tile_lights(const GBuffer& gbuffer, const std::vector<Light>& lights,
-                             const std::vector<Material>& materials, double tolerance) {
+                             const std::vector<Material>& materials, double tolerance,
+                             Culling culling, bool count_pairs) {
   TileLights tiles;
   auto tile_count = [&](int shift) {
     const std::uint64_t side = std::uint64_t(1) << shift;
@@ -229,6 +382,14 @@ TileLights build_tile_lights(const GBuffer& gbuffer, const std::vector<Light>& l
   while (tiles.tile_shift < 12 && tile_count(tiles.tile_shift) * lights.size() > kMaxListEntries) {
     ++tiles.tile_shift;
   }
+  if (culling == Culling::automatic) {
+    const bool ranged = std::any_of(lights.begin(), lights.end(),
+                                    [](const Light& light) { return light.range > 0; });
+    const bool pays = ranged || tolerance > 0 ||
+                      back_face_culling_pays(gbuffer, lights, materials, tiles.tile_shift);
+    culling = pays ? Culling::always : Culling::never;
+  }
+  if (culling == Culling::never) return one_tile(gbuffer, lights.size(), count_pairs);
   const int side = 1 << tiles.tile_shift;
   tiles.tiles_x = std::max(1, (gbuffer.width + side - 1) / side);
   tiles.tiles_y = std::max(1, (gbuffer.height + side - 1) / side);

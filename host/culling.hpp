@@ -26,9 +26,12 @@ struct TileLights {
 };
 
 // `lights` are the lights the kernel shades (none of zero intensity), `tolerance` the
-// relative error allowed for skipped work (0: exact culling only).
+// relative error allowed for skipped work (0: exact culling only). Without culling (chosen,
+// or judged not to pay) the whole image is one tile with every light; the pair counts are
+// then filled in only if `count_pairs`.
 TileLights build_tile_lights(const GBuffer& gbuffer, const std::vector<Light>& lights,
-                             const std::vector<Material>& materials, double tolerance);
+                             const std::vector<Material>& materials, double tolerance,
+                             Culling culling = Culling::always, bool count_pairs = true);
 
 // The same background rule as the kernel: any non-finite position or normal component,
 // a zero normal or a negative material index.

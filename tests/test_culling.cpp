@@ -67,12 +67,35 @@ TEST(Culling, BackgroundPixelsAndTilesCostNothing) {
   ShadeOptions options;
   options.stats = &stats;
   options.light_count_aov = true;
+  options.culling = Culling::always;  // one light in front: culling would not pay
   const Image image = shared_context().shade(gbuffer, scene, options);
   EXPECT_EQ(stats.pairs_total, 256u);      // 256 surface pixels x 1 light: background and the
   EXPECT_EQ(stats.pairs_evaluated, 256u);  // zero-intensity light are not counted
   const float* counts = image.plane(image.channel_index("lightcount"));
   EXPECT_EQ(counts[0], 1.0f);
   EXPECT_EQ(counts[63 * 64 + 63], 0.0f);  // a background tile has an empty list
+}
+
+TEST(Culling, AutomaticCullingSkipsThePassWhereItCannotPay) {
+  // 64 unranged lights above spheres on a floor: few lights lie behind a whole tile, so
+  // culling would cost more than it saves and is skipped (one tile, every light), with
+  // the same result as culling every tile.
+  SyntheticOptions synthetic;
+  synthetic.width = synthetic.height = 128;
+  const SceneAndGBuffer input = make_synthetic(synthetic);
+  ShadeStats automatic_stats, culled_stats;
+  ShadeOptions options;
+  options.stats = &automatic_stats;
+  const Image automatic = shared_context().shade(input.gbuffer, input.scene, options);
+  options.stats = &culled_stats;
+  options.culling = Culling::always;
+  const Image culled = shared_context().shade(input.gbuffer, input.scene, options);
+  EXPECT_EQ(automatic_stats.pairs_evaluated, automatic_stats.pairs_total);
+  EXPECT_LT(culled_stats.pairs_evaluated, culled_stats.pairs_total);
+  EXPECT_EQ(automatic_stats.pairs_total, culled_stats.pairs_total);
+  const Image reference = reference_shade(input.gbuffer, input.scene);
+  EXPECT_LE(compare_images(automatic, reference).max_relative, relative_bound(Mode::precise));
+  EXPECT_LE(compare_images(culled, reference).max_relative, relative_bound(Mode::precise));
 }
 
 TEST(Culling, ScenesWithoutSpecularGiveTheSameResult) {

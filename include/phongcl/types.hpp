@@ -97,6 +97,12 @@ struct ShadeStats {
   double seconds_read_back = 0;       // the image back to the host
 };
 
+// Tiled light culling (README, "Skipping work"): `automatic` culls where a cheap estimate
+// says it saves more kernel time than it costs on the host (always for lights with a
+// range or a tolerance), `always` and `never` force it either way. The image is the same
+// within float rounding whichever is chosen.
+enum class Culling { automatic, always, never };
+
 struct ShadeOptions {
   Mode mode = Mode::precise;
   bool aov = false;  // also output ambient, diffuse and specular parts
@@ -105,6 +111,7 @@ struct ShadeOptions {
   // > 0: also skip work whose omission provably changes no pixel by more than this
   // relative amount (README, "Skipping work"); 0: only skips that change nothing.
   double tolerance = 0;
+  Culling culling = Culling::automatic;
   ShadeStats* stats = nullptr;  // filled in when not null
   // On CPU devices, when rows need no padding (width a multiple of 16 pixels, 8 in reference
   // mode), the kernel reads the G-buffer and writes the image in host memory directly
