@@ -16,6 +16,12 @@ namespace phongcl::bench {
 HalideShader::HalideShader(bool fast) : fast_(fast) {}
 
 Image HalideShader::shade(const GBuffer& gbuffer, const Scene& scene) {
+  Image image;
+  shade(gbuffer, scene, image);
+  return image;
+}
+
+void HalideShader::shade(const GBuffer& gbuffer, const Scene& scene, Image& image) {
   using Halide::Runtime::Buffer;
   std::vector<float> lights;
   double ambient[3] = {0, 0, 0};
@@ -41,7 +47,9 @@ Image HalideShader::shade(const GBuffer& gbuffer, const Scene& scene) {
                 ny = plane(gbuffer.normal_y), nz = plane(gbuffer.normal_z);
   Buffer<float> light_buffer(lights.data(), 6, int(scene.lights.size()));
   Buffer<float> material_buffer(materials.data(), 10, int(scene.materials.size()));
-  Image image = make_rgb_image(w, h);
+  if (image.width != w || image.height != h || image.channels.size() != 3) {
+    image = make_rgb_image(w, h);
+  }
   Buffer<float> out(image.planes.data(), w, h, 3);
   const float ar = float(ambient[0]), ag = float(ambient[1]), ab = float(ambient[2]);
   const Vec3& o = scene.observer;
@@ -59,9 +67,9 @@ Image HalideShader::shade(const GBuffer& gbuffer, const Scene& scene) {
         px, py, pz, nx, ny, nz, light_buffer, material_buffer, o[0], o[1], o[2], b[0], b[1], b[2],
         ar, ag, ab, out);
   }
-  if (status != 0)
+  if (status != 0) {
     throw Error("Halide baseline: the pipeline failed with " + std::to_string(status));
-  return image;
+  }
 }
 
 }  // namespace phongcl::bench

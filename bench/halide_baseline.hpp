@@ -17,6 +17,8 @@ class HalideShader {
   // One whole call: a new R, G, B image of the G-buffer's size. Point lights without range
   // and shininess > 0 only (what the benchmark inputs have).
   Image shade(const GBuffer& gbuffer, const Scene& scene);
+  // The same into `out`, whose memory is reused where it has the right size.
+  void shade(const GBuffer& gbuffer, const Scene& scene, Image& out);
 
  private:
   bool fast_;

@@ -30,12 +30,16 @@ struct Case {
   float shininess;
   int materials;  // 1, or several with per-pixel indices
   bool with_openmp;
+  Timing timing = Timing::whole;  // whole_into: every call into the same image (relighting)
 };
 
 const std::vector<Case>& all_cases() {
   static const std::vector<Case> cases = {
-      {"512", 512, 64, 24.5f, 1, true},           {"512-a32", 512, 64, 32.0f, 1, true},
-      {"512-materials", 512, 64, 24.5f, 4, true}, {"2048", 2048, 256, 24.5f, 1, false},
+      {"512", 512, 64, 24.5f, 1, true},
+      {"512-a32", 512, 64, 32.0f, 1, true},
+      {"512-materials", 512, 64, 24.5f, 4, true},
+      {"512-relight", 512, 64, 24.5f, 1, false, Timing::whole_into},
+      {"2048", 2048, 256, 24.5f, 1, false},
       {"128", 128, 16, 24.5f, 1, true},
   };
   return cases;
@@ -73,7 +77,8 @@ int main(int argc, char** argv) {
   int size = 0, lights = 0;
   std::string out = "bench/results/ratios.json";
   app.add_option("--cases", case_names,
-                 "cases to run (default all): 512, 512-a32, 512-materials, 2048, 128")
+                 "cases to run (default all): 512, 512-a32, 512-materials, 512-relight, 2048, "
+                 "128")
       ->delimiter(',');
   app.add_option("--size", size, "instead of the cases: one case of this width and height")
       ->check(CLI::PositiveNumber);
@@ -112,24 +117,26 @@ int main(int argc, char** argv) {
       for (Variant v : phongcl::bench::all_variants()) {
         if (v == Variant::halide_pow || v == Variant::halide_fast_pow) variants.push_back(v);
       }
-      phongcl::Image reference, scratch;
+      phongcl::Image reference;
+      std::vector<phongcl::Image> scratch(variants.size());  // reused by whole_into
       runner.time(Variant::reference, input, 1, reference, /*warm_up=*/false);
       const std::size_t first = rows.size();
       for (Variant v : variants) {
         Row row{c.name, v, {}, {}, 0};
         phongcl::Image output;
-        runner.time(v, input, 1, output, /*warm_up=*/false, Timing::whole);  // warm-up
+        runner.time(v, input, 1, output, /*warm_up=*/false, c.timing);  // warm-up
         row.max_rel_error = phongcl::compare_images(output, reference).max_relative;
         rows.push_back(row);
       }
       for (int round = 0; round < repeat; ++round) {
         for (std::size_t r = first; r < rows.size(); ++r) {
           Row& row = rows[r];
-          row.whole.push_back(
-              runner.time(row.variant, input, 1, scratch, false, Timing::whole).front());
+          phongcl::Image& output = scratch[r - first];
+          row.whole.push_back(runner.time(row.variant, input, 1, output, false, c.timing).front());
           if (phongcl::bench::is_phongcl(row.variant)) {
+            phongcl::Image kernel_output;
             row.kernel.push_back(
-                runner.time(row.variant, input, 1, scratch, false, Timing::kernel).front());
+                runner.time(row.variant, input, 1, kernel_output, false, Timing::kernel).front());
           }
         }
       }

@@ -106,6 +106,9 @@ std::vector<double> Runner::time(Variant variant, const SceneAndGBuffer& input, 
   if (variant == Variant::halide_pow || variant == Variant::halide_fast_pow) {
 #ifdef PHONGCL_HAVE_HALIDE
     HalideShader& halide = variant == Variant::halide_pow ? halide_pow_ : halide_fast_pow_;
+    if (timing == Timing::whole_into) {
+      return time_calls(repeat, warm_up, [&] { halide.shade(gbuffer, scene, output); });
+    }
     return time_calls(repeat, warm_up, [&] { output = halide.shade(gbuffer, scene); });
 #else
     throw Error("this benchmark was built without Halide");
@@ -127,6 +130,9 @@ std::vector<double> Runner::time(Variant variant, const SceneAndGBuffer& input, 
                                                : Mode::fast;
   if (timing == Timing::whole) {
     return time_calls(repeat, warm_up, [&] { output = context_.shade(gbuffer, scene, options); });
+  }
+  if (timing == Timing::whole_into) {
+    return time_calls(repeat, warm_up, [&] { context_.shade(gbuffer, scene, options, output); });
   }
   std::vector<double> seconds =
       context_.time_shade(gbuffer, scene, options, repeat + (warm_up ? 1 : 0), &output);

@@ -44,8 +44,9 @@ SceneAndGBuffer make_input(int size, int lights, float shininess, int materials 
 // Context::shade, culling, transfers, kernel and read-back; for the baselines and Halide
 // their one function). Kernel: for phongcl the shading kernel's device time
 // (Context::time_shade, profiling events); the others have no kernel of their own and are
-// timed whole.
-enum class Timing { whole, kernel };
+// timed whole. Whole into: a whole call into the same output image every time, its memory
+// reused (relighting one G-buffer frame after frame).
+enum class Timing { whole, whole_into, kernel };
 
 // Runs variants on inputs.
 class Runner {

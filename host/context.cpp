@@ -167,8 +167,9 @@ struct Context::Impl {
     cl::Kernel kernel;
   };
 
+  // `reuse`: an image whose memory the output may take over (see Context::shade).
   Job prepare(const cl::CommandQueue& queue, const GBuffer& gbuffer, const Scene& scene,
-              const ShadeOptions& options);
+              const ShadeOptions& options, Image reuse = {});
   cl::Event enqueue(const cl::CommandQueue& queue, const Job& job) const;
   // Moves the image out of `job` (once), with its pixels from the device.
   Image read_back(const cl::CommandQueue& queue, Job& job) const;
@@ -176,9 +177,9 @@ struct Context::Impl {
 
 namespace {
 
-// The output image of a shade, every plane allocated, the "lightcount" plane filled in.
-Image output_image(const GBuffer& gbuffer, bool aov, const TileLights* light_counts) {
-  Image image;
+// The output image of a shade, every plane allocated (in `image`'s memory where it has
+// room), the "lightcount" plane filled in.
+Image output_image(const GBuffer& gbuffer, bool aov, const TileLights* light_counts, Image image) {
   image.width = gbuffer.width;
   image.height = gbuffer.height;
   image.channels = output_channels(aov);
@@ -199,7 +200,8 @@ Image output_image(const GBuffer& gbuffer, bool aov, const TileLights* light_cou
 }  // namespace
 
 Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const GBuffer& gbuffer,
-                                          const Scene& scene, const ShadeOptions& options) {
+                                          const Scene& scene, const ShadeOptions& options,
+                                          Image reuse) {
   validate_gbuffer_shape(gbuffer);
   validate_scene(scene);
   validate_material_indices(gbuffer, scene.materials.size());
@@ -220,7 +222,8 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
   // CPU device, buffers over them are the same memory (no copy at all on PoCL).
   job.zero_copy = options.zero_copy && info.is_cpu && job.row_stride == std::size_t(gbuffer.width);
   if (job.pixel_count == 0) {  // no tiles: the "lightcount" plane, if asked for, is empty
-    job.image = output_image(gbuffer, options.aov, job.light_count_aov ? &job.tiles : nullptr);
+    job.image = output_image(gbuffer, options.aov, job.light_count_aov ? &job.tiles : nullptr,
+                             std::move(reuse));
     return job;
   }
   const PackedScene packed = pack_scene(scene);
@@ -311,7 +314,8 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
       job.ambient =
           cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(ambient), ambient);
     }
-    job.image = output_image(gbuffer, options.aov, job.light_count_aov ? &job.tiles : nullptr);
+    job.image = output_image(gbuffer, options.aov, job.light_count_aov ? &job.tiles : nullptr,
+                             std::move(reuse));
     if (job.zero_copy) {  // the colour and AOV planes come first in image.planes
       job.out = cl::Buffer(context, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR,
                            job.channel_count * plane_bytes, job.image.planes.data());
@@ -420,11 +424,19 @@ Image Context::shade(const GBuffer& gbuffer, const Scene& scene, Mode mode) {
 }
 
 Image Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options) {
+  Image image;
+  shade(gbuffer, scene, options, image);
+  return image;
+}
+
+void Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options,
+                    Image& image) {
   QueuePool::Lease lease = impl_->queues->lend();
   if (options.stats == nullptr) {
-    Impl::Job job = impl_->prepare(lease.queue(), gbuffer, scene, options);
+    Impl::Job job = impl_->prepare(lease.queue(), gbuffer, scene, options, std::move(image));
     impl_->enqueue(lease.queue(), job);
-    return impl_->read_back(lease.queue(), job);
+    image = impl_->read_back(lease.queue(), job);
+    return;
   }
   // With statistics, each stage is waited for so that it can be timed on its own.
   using Clock = std::chrono::steady_clock;
@@ -432,7 +444,7 @@ Image Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOpti
     return std::chrono::duration<double>(Clock::now() - start).count();
   };
   const Clock::time_point upload_start = Clock::now();
-  Impl::Job job = impl_->prepare(lease.queue(), gbuffer, scene, options);
+  Impl::Job job = impl_->prepare(lease.queue(), gbuffer, scene, options, std::move(image));
   try {
     lease.queue().finish();
     options.stats->seconds_upload = seconds_since(upload_start) - options.stats->seconds_cull;
@@ -447,9 +459,8 @@ Image Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOpti
     rethrow_opencl(error, "running the shading kernel");
   }
   const Clock::time_point read_start = Clock::now();
-  Image image = impl_->read_back(lease.queue(), job);
+  image = impl_->read_back(lease.queue(), job);
   options.stats->seconds_read_back = seconds_since(read_start);
-  return image;
 }
 
 std::vector<double> Context::time_shade(const GBuffer& gbuffer, const Scene& scene,
