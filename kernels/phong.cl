@@ -624,9 +624,11 @@ __kernel void shade(__global const float* restrict position_x,
         block_diffuse_r = fma(diffuse, (realv)intensity_r, block_diffuse_r);
         block_diffuse_g = fma(diffuse, (realv)intensity_g, block_diffuse_g);
         block_diffuse_b = fma(diffuse, (realv)intensity_b, block_diffuse_b);
+#ifndef NO_SPECULAR
         block_specular_r = fma(specular, (realv)intensity_r, block_specular_r);
         block_specular_g = fma(specular, (realv)intensity_g, block_specular_g);
         block_specular_b = fma(specular, (realv)intensity_b, block_specular_b);
+#endif
       }
       diffuse_sum_r += block_diffuse_r;
       diffuse_sum_g += block_diffuse_g;
