@@ -212,6 +212,11 @@ void shade_baseline_openmp_simd(const GBuffer& gbuffer, const Scene& scene, Imag
       px[j] = s.px, py[j] = s.py, pz[j] = s.pz, nx[j] = s.nx, ny[j] = s.ny, nz[j] = s.nz;
       vx[j] = s.vx, vy[j] = s.vy, vz[j] = s.vz, alpha[j] = s.alpha;
     }
+    // A block of background alone needs no light loop, as a careful user would see.
+    if (std::none_of(lit, lit + count, [](bool l) { return l; })) {
+      for (std::size_t j = 0; j < count; ++j) store_pixel(in, first + j, false, 0, LightSums{});
+      continue;
+    }
     for (const Light& light : scene.lights) {
 #pragma omp simd
       for (std::size_t j = 0; j < count; ++j) {

@@ -26,27 +26,64 @@ struct Timing {
   phongcl::Image image;
 };
 
-Timing time_phongcl(phongcl::Context& context, const phongcl::SceneAndGBuffer& input,
-                    phongcl::Mode mode, double tolerance, int repeat, bool zero_copy = true) {
-  Timing timing;
+// Each input's median whole shade (no statistics: they wait for each stage), the inputs
+// taken in turns, one shade of each per round, after one warm-up each.
+std::vector<double> whole_shades(phongcl::Context& context,
+                                 const std::vector<const phongcl::SceneAndGBuffer*>& inputs,
+                                 const std::vector<phongcl::ShadeOptions>& options, int repeat) {
+  std::vector<std::vector<double>> seconds(inputs.size());
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    context.shade(inputs[i]->gbuffer, inputs[i]->scene, options[i]);
+  }
+  for (int round = 0; round < repeat; ++round) {
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      const auto start = std::chrono::steady_clock::now();
+      const phongcl::Image image = context.shade(inputs[i]->gbuffer, inputs[i]->scene, options[i]);
+      seconds[i].push_back(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+  }
+  std::vector<double> medians;
+  for (const std::vector<double>& s : seconds) medians.push_back(phongcl::bench::median(s));
+  return medians;
+}
+
+phongcl::ShadeOptions shade_options(phongcl::Mode mode, double tolerance, bool zero_copy) {
   phongcl::ShadeOptions options;
   options.mode = mode;
   options.tolerance = tolerance;
   options.zero_copy = zero_copy;
+  return options;
+}
+
+// Kernel time (median of `repeat`), statistics and image of one input; end_to_end is filled
+// in by whole_shades.
+Timing time_phongcl(phongcl::Context& context, const phongcl::SceneAndGBuffer& input,
+                    phongcl::Mode mode, double tolerance, int repeat, bool zero_copy = true) {
+  Timing timing;
+  phongcl::ShadeOptions options = shade_options(mode, tolerance, zero_copy);
   options.stats = &timing.stats;
   std::vector<double> seconds =
       context.time_shade(input.gbuffer, input.scene, options, repeat + 1, &timing.image);
   seconds.erase(seconds.begin());  // the first run builds the program
   timing.kernel = phongcl::bench::median(seconds);
-  std::vector<double> whole;
-  for (int run = 0; run < repeat; ++run) {
-    const auto start = std::chrono::steady_clock::now();
-    timing.image = context.shade(input.gbuffer, input.scene, options);
-    whole.push_back(
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  }
-  timing.end_to_end = phongcl::bench::median(whole);
   return timing;
+}
+
+// time_phongcl for several inputs, their whole shades interleaved.
+std::vector<Timing> time_together(phongcl::Context& context,
+                                  const std::vector<const phongcl::SceneAndGBuffer*>& inputs,
+                                  phongcl::Mode mode, double tolerance, int repeat,
+                                  const std::vector<bool>& zero_copy) {
+  std::vector<Timing> timings;
+  std::vector<phongcl::ShadeOptions> options;
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    timings.push_back(time_phongcl(context, *inputs[i], mode, tolerance, repeat, zero_copy[i]));
+    options.push_back(shade_options(mode, tolerance, zero_copy[i]));
+  }
+  const std::vector<double> whole = whole_shades(context, inputs, options, repeat);
+  for (std::size_t i = 0; i < inputs.size(); ++i) timings[i].end_to_end = whole[i];
+  return timings;
 }
 
 }  // namespace
@@ -91,8 +128,10 @@ int main(int argc, char** argv) {
     const phongcl::SceneAndGBuffer lit = phongcl::bench::make_input(size, 64, 24.5f);
     phongcl::SceneAndGBuffer matte = lit;
     for (phongcl::Material& m : matte.scene.materials) m.specular = {0, 0, 0};
-    const Timing with_specular = time_phongcl(context, lit, phongcl::Mode::precise, 0, repeat);
-    const Timing without = time_phongcl(context, matte, phongcl::Mode::precise, 0, repeat);
+    const std::vector<Timing> lit_and_matte =
+        time_together(context, {&lit, &matte}, phongcl::Mode::precise, 0, repeat, {true, true});
+    const Timing& with_specular = lit_and_matte[0];
+    const Timing& without = lit_and_matte[1];
     const phongcl::Image matte_reference =
         context.shade(matte.gbuffer, matte.scene, phongcl::Mode::reference);
     const phongcl::Image lit_reference =
@@ -110,8 +149,10 @@ int main(int argc, char** argv) {
     for (const phongcl::SceneAndGBuffer* input : inputs) {
       const std::string name = input == &lit ? "64 lights, with specular" : "64 lights, ks = 0";
       const phongcl::Image& reference = input == &lit ? lit_reference : matte_reference;
-      const Timing copies = time_phongcl(context, *input, phongcl::Mode::precise, 0, repeat, false);
-      const Timing zero_copy = time_phongcl(context, *input, phongcl::Mode::precise, 0, repeat);
+      const std::vector<Timing> both =
+          time_together(context, {input, input}, phongcl::Mode::precise, 0, repeat, {false, true});
+      const Timing& copies = both[0];
+      const Timing& zero_copy = both[1];
       add_row(name + ", precise, copied buffers", copies, copies.end_to_end, "itself",
               phongcl::compare_images(copies.image, reference).max_relative, 0);
       add_row(name + ", precise, zero-copy", zero_copy, copies.end_to_end, "copied buffers",
@@ -125,17 +166,25 @@ int main(int argc, char** argv) {
     ranged_options.floor_size = 50;
     ranged_options.light_range = 3;
     const phongcl::SceneAndGBuffer ranged = phongcl::make_synthetic(ranged_options);
+    // Brute force like every row: a warm-up, then the median of `repeat` runs.
     phongcl::Image brute = phongcl::bench::make_rgb_image(size, size);
-    const auto start = std::chrono::steady_clock::now();
     phongcl::bench::shade_baseline_openmp_simd(ranged.gbuffer, ranged.scene, brute);
-    const double brute_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("%-44s %9s %9s %9.4f\n", "brute force (baseline_openmp_simd, 1 run)", "", "",
+    std::vector<double> brute_runs;
+    for (int run = 0; run < repeat; ++run) {
+      const auto start = std::chrono::steady_clock::now();
+      phongcl::bench::shade_baseline_openmp_simd(ranged.gbuffer, ranged.scene, brute);
+      brute_runs.push_back(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+    const double brute_seconds = phongcl::bench::median(brute_runs);
+    std::printf("%-44s %9s %9s %9.4f\n", "brute force (baseline_openmp_simd, median)", "", "",
                 brute_seconds);
     const phongcl::Image ranged_reference =
         context.shade(ranged.gbuffer, ranged.scene, phongcl::Mode::reference);
     for (double tolerance : {0.0, 1e-4, 1e-3, 1e-2}) {
-      const Timing t = time_phongcl(context, ranged, phongcl::Mode::precise, tolerance, repeat);
+      Timing t = time_phongcl(context, ranged, phongcl::Mode::precise, tolerance, repeat);
+      t.end_to_end = whole_shades(
+          context, {&ranged}, {shade_options(phongcl::Mode::precise, tolerance, true)}, repeat)[0];
       char name[96];
       std::snprintf(name, sizeof name, "%d ranged lights, precise, tolerance %g", ranged_lights,
                     tolerance);
