@@ -85,6 +85,44 @@ StressCase grazing_case(double cosine) {
   return c;
 }
 
+// grazing_case on a sheet tilted so that its normal (0.3, -0.4, 0.866) is no axis: the
+// pixels lie in the sheet's plane through the origin, the lights 100 away at elevation
+// asin(cosine) over it.
+StressCase tilted_grazing_case(double cosine) {
+  StressCase c = base_case(12);
+  const double n[3] = {0.3, -0.4, 0.866};
+  const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  const double unit[3] = {n[0] / length, n[1] / length, n[2] / length};
+  // Two tangents: a = unit x (0, 0, 1) normalized, b = unit x a.
+  double a[3] = {unit[1], -unit[0], 0};
+  const double a_length = std::hypot(a[0], a[1]);
+  for (double& value : a) value /= a_length;
+  const double b[3] = {unit[1] * a[2] - unit[2] * a[1], unit[2] * a[0] - unit[0] * a[2],
+                       unit[0] * a[1] - unit[1] * a[0]};
+  std::mt19937 rng(12);
+  for (std::size_t i = 0; i < c.gbuffer.pixel_count(); ++i) {
+    const double u = uniform(rng, -2, 2), w = uniform(rng, -2, 2);
+    c.gbuffer.set_pixel(
+        i, {float(u * a[0] + w * b[0]), float(u * a[1] + w * b[1]), float(u * a[2] + w * b[2])},
+        {float(n[0]), float(n[1]), float(n[2])}, int32_t(i % 4));
+  }
+  c.scene.lights.clear();
+  const double distance = 100, along = distance * std::sqrt(1 - cosine * cosine);
+  for (int m = 0; m < 8; ++m) {
+    const double angle = m * 0.785398;
+    Vec3 position;
+    for (int axis = 0; axis < 3; ++axis) {
+      position[axis] = float(along * (std::cos(angle) * a[axis] + std::sin(angle) * b[axis]) +
+                             distance * cosine * unit[axis]);
+    }
+    c.scene.lights.push_back({position, {0.3f, 0.2f, 0.1f}, 0});
+  }
+  for (int axis = 0; axis < 3; ++axis) {
+    c.scene.observer[axis] = float(-50 * a[axis] + 20 * b[axis] + 0.5 * unit[axis]);
+  }
+  return c;
+}
+
 }  // namespace
 
 double mode_error_bound(Mode mode) {
@@ -159,6 +197,13 @@ std::vector<StressCase> stress_cases() {
     add(grazing_case(cosine), "grazing", exponent_name("cos(theta_n) about", cosine));
   }
   add(grazing_case(0), "grazing", "lights in the tangent plane");
+  for (double cosine : {1e-5, 1e-3, 3e-2}) {
+    // Diffuse alone on a sheet whose normal is no axis (so the dot product of rounded unit
+    // vectors has rounding in every term): the grazing cosine is the whole pixel.
+    StressCase c = tilted_grazing_case(cosine);
+    for (Material& m : c.scene.materials) m.ambient = m.specular = {0, 0, 0};
+    add(std::move(c), "grazing", exponent_name("diffuse only, tilted, cos(theta_n) about", cosine));
+  }
   {
     StressCase c = base_case(6);
     c.gbuffer = GBuffer(16, 16);

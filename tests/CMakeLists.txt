@@ -4,6 +4,7 @@ include(GoogleTest)
 add_executable(phongcl_tests
   test_io.cpp
   test_closed_form.cpp
+  test_compare.cpp
   test_degenerate.cpp
   test_against_reference.cpp
   test_context.cpp

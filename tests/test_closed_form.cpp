@@ -65,6 +65,57 @@ TEST_P(ClosedForm, GrazingLightGivesItsCosine) {
                   expected(actual_cosine, 0), GetParam());
 }
 
+TEST_P(ClosedForm, GrazingLightOnADiffuseOnlySurfaceGivesItsCosine) {
+  // ka = ks = 0: the grazing diffuse term is the whole pixel, so its cosine must be right
+  // to the mode's bound relative to itself. The normal is no axis, so the plain dot
+  // product of rounded unit vectors is off by a few 1e-8 absolute: 1e-3 relative at 1e-5.
+  const double n[3] = {0.3, -0.4, 0.866};
+  const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  const double tangent[3] = {0.8, 0.6, 0};  // n . tangent = 0
+  for (double cosine : {1e-5, 1e-3, 3e-2}) {
+    Vec3 light;
+    for (int axis = 0; axis < 3; ++axis) {
+      light[axis] =
+          float(4 * (std::sqrt(1 - cosine * cosine) * tangent[axis] + cosine * n[axis] / length));
+    }
+    Scene scene = scene_with({0.3f, 0.2f, 5}, light, 64);
+    scene.materials = {material({0, 0, 0}, kDiffuse, {0, 0, 0}, 64)};
+    // The cosine of the light as stored in float, in double.
+    double dot = 0, light_squared = 0;
+    for (int axis = 0; axis < 3; ++axis) {
+      dot += double(float(n[axis])) * double(light[axis]);
+      light_squared += double(light[axis]) * double(light[axis]);
+    }
+    const double stored_length =
+        std::sqrt(double(float(n[0])) * float(n[0]) + double(float(n[1])) * float(n[1]) +
+                  double(float(n[2])) * float(n[2]));
+    const double actual_cosine = dot / (stored_length * std::sqrt(light_squared));
+    std::array<double, 3> rgb{};
+    for (int c = 0; c < 3; ++c) rgb[c] = double(kDiffuse[c]) * actual_cosine * kIntensity[c];
+    SCOPED_TRACE(cosine);
+    const GBuffer pixel = one_pixel({0, 0, 0}, {float(n[0]), float(n[1]), float(n[2])});
+    expect_rgb_near(shade_one(pixel, scene, GetParam()), rgb, GetParam());
+  }
+}
+
+TEST_P(ClosedForm, AmbientIsKaTimesTheSumOfLightsOfDifferentIntensities) {
+  // Three lights of different intensities and colours, one behind the surface: the
+  // ambient part is ka times their sum (not their mean, nor the strongest), whatever
+  // their geometry.
+  Scene scene;
+  scene.observer = {0, 0, 5};
+  scene.materials = {material(kAmbient, {0, 0, 0}, {0, 0, 0}, 8)};
+  scene.lights = {
+      {{0, 0, 3}, {0.5f, 1, 2}, 0}, {{2, 1, 4}, {3, 0.25f, 0}, 0}, {{0, 0, -3}, {7, 5, 0.5f}, 0}};
+  std::array<double, 3> rgb{};
+  for (int c = 0; c < 3; ++c) {
+    double total = 0;
+    for (const Light& light : scene.lights) total += light.intensity[c];
+    rgb[c] = double(kAmbient[c]) * total;
+  }
+  expect_rgb_near(shade_one(one_pixel({0, 0, 0}, {0, 0, 1}), scene, GetParam()), rgb, GetParam());
+}
+
 TEST_P(ClosedForm, ExactMirrorConfigurationGivesFullSpecular) {
   // Light and observer symmetric about the normal: k = v, so cos(theta_r) = 1 for every
   // shininess, and cos(theta_n) = cos(45 degrees).
