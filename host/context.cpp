@@ -63,7 +63,7 @@ std::string build_options(Mode mode, bool aov, const Scene& scene, const DeviceI
   std::string options = "-cl-std=CL1.2 -DWIDTH=" + std::to_string(pixels_per_work_item(mode)) +
                         " -DLIGHT_BLOCK=" + std::to_string(kLightBlock);
   if (device_has_fast_lane_reductions(device)) options += " -DLANE_REDUCTIONS";
-  if (mode == Mode::precise && device.has_fp64) options += " -DHAVE_FP64";
+  if (mode == Mode::precise && device.has_fp64) options += " -DRESCUE_IN_DOUBLE";
   if (mode == Mode::reference) options += " -DREAL_DOUBLE";
   const bool any_specular =
       std::any_of(scene.materials.begin(), scene.materials.end(), [](const Material& m) {

@@ -13,6 +13,8 @@
 //   -DLIGHT_BLOCK=n     lights summed per partial sum (bounds accumulation error)
 //   -DNO_SPECULAR       every material has ks = 0: no lobe is evaluated at all
 //   -DLANE_REDUCTIONS   any/all through __builtin_reduce_or/and (PoCL)
+//   -DRESCUE_IN_DOUBLE  precise mode on a device with cl_khr_fp64: the lobe's rescue
+//                       (lobe_s_exact) in double instead of float-float
 //
 // Pixels are laid out in rows padded to whole vectors (row_vectors vectors a row), so a
 // vector never straddles two rows, and each tile of 2^tile_shift x 2^tile_shift pixels
@@ -251,7 +253,14 @@ static inline realv fast_exp2(realv y) {
 #define LOBE_FLOOR 0x1p-24f
 #endif
 
-#if defined(HAVE_FP64) && !defined(FAST) && !defined(REAL_DOUBLE)
+// Precise mode recomputes s = 1 - cos(theta_r) exactly enough where the float lobe could
+// break its bound (see the light loop): in double on devices with cl_khr_fp64, in
+// float-float elsewhere, so the bound holds on every device.
+#if !defined(FAST) && !defined(REAL_DOUBLE)
+#define LOBE_RESCUE
+#endif
+
+#if defined(LOBE_RESCUE) && defined(RESCUE_IN_DOUBLE)
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 #define DOUBLEV CAT(double, WIDTH)
 #define TO_DOUBLEV CAT(convert_double, WIDTH)
@@ -260,9 +269,9 @@ static inline realv fast_exp2(realv y) {
 // vectors' roundings leave s off by a few 1e-8, which alpha amplifies into more than the
 // precise bound where the lobe is most of a pixel (a material without ambient and
 // diffuse). Only lanes whose float lobe could be that far off come here.
-static inline realv lobe_s_in_double(vec3v p, vec3v raw_normal, real light_x, real light_y,
-                                     real light_z, float observer_x, float observer_y,
-                                     float observer_z) {
+static inline realv lobe_s_exact(vec3v p, vec3v raw_normal, real light_x, real light_y,
+                                 real light_z, float observer_x, float observer_y,
+                                 float observer_z) {
   DOUBLEV px = TO_DOUBLEV(p.x), py = TO_DOUBLEV(p.y), pz = TO_DOUBLEV(p.z);
   DOUBLEV nx = TO_DOUBLEV(raw_normal.x), ny = TO_DOUBLEV(raw_normal.y),
           nz = TO_DOUBLEV(raw_normal.z);
@@ -279,6 +288,78 @@ static inline realv lobe_s_in_double(vec3v p, vec3v raw_normal, real light_x, re
   DOUBLEV kx = twice_cos * nx - lx - vx, ky = twice_cos * ny - ly - vy,
           kz = twice_cos * nz - lz - vz;
   return CAT(convert_float, WIDTH)(0.5 * (kx * kx + ky * ky + kz * kz));
+}
+#elif defined(LOBE_RESCUE)
+// Float-float: a value hi + lo with |lo| at most half an ulp of hi, about 44 bits. Sums
+// and products by Knuth's TwoSum and FMA, without full renormalization: s needs an
+// absolute error below about 2^-30, not the last bit.
+typedef struct {
+  realv hi, lo;
+} ffv;
+
+static inline ffv ff_quick(realv hi, realv lo) {
+  realv sum = hi + lo;
+  return (ffv){sum, lo - (sum - hi)};
+}
+
+static inline ffv ff_add(ffv a, ffv b) {
+  realv error;
+  realv sum = two_sum(a.hi, b.hi, &error);
+  return ff_quick(sum, error + (a.lo + b.lo));
+}
+
+static inline ffv ff_sub(ffv a, ffv b) { return ff_add(a, (ffv){-b.hi, -b.lo}); }
+
+static inline ffv ff_mul(ffv a, ffv b) {
+  realv product = a.hi * b.hi;
+  realv error = fma(a.hi, b.hi, -product);
+  return ff_quick(product, fma(a.hi, b.lo, fma(a.lo, b.hi, error)));
+}
+
+// (x, y, z) / |(x, y, z)|, after an exact scaling by a power of two that brings the
+// largest component into [1, 2) (no overflow or underflow for any finite vector), with
+// 1/sqrt refined by one Newton step in float-float.
+static inline void ff_normalize(ffv* x, ffv* y, ffv* z) {
+  realv scale = ldexp((realv)1, -ilogb(fmax(fabs(x->hi), fmax(fabs(y->hi), fabs(z->hi)))));
+  *x = (ffv){x->hi * scale, x->lo * scale};
+  *y = (ffv){y->hi * scale, y->lo * scale};
+  *z = (ffv){z->hi * scale, z->lo * scale};
+  ffv squared = ff_add(ff_add(ff_mul(*x, *x), ff_mul(*y, *y)), ff_mul(*z, *z));
+  realv estimate = rsqrt(squared.hi);
+  ffv estimate_squared = ff_mul((ffv){estimate, 0}, (ffv){estimate, 0});
+  ffv product = ff_mul(squared, estimate_squared);  // about 1
+  realv correction = ((realv)1 - product.hi) - product.lo;
+  ffv inverse = ff_quick(estimate, (realv)0.5 * estimate * correction);
+  *x = ff_mul(*x, inverse);
+  *y = ff_mul(*y, inverse);
+  *z = ff_mul(*z, inverse);
+}
+
+// s = 1 - cos(theta_r) from the float inputs in float-float, where the device has no
+// double precision (see the double version above for why and where).
+static inline realv lobe_s_exact(vec3v p, vec3v raw_normal, real light_x, real light_y,
+                                 real light_z, float observer_x, float observer_y,
+                                 float observer_z) {
+  ffv n[3] = {{raw_normal.x, 0}, {raw_normal.y, 0}, {raw_normal.z, 0}};
+  ffv l[3], v[3];
+  const real light[3] = {light_x, light_y, light_z};
+  const real observer[3] = {observer_x, observer_y, observer_z};
+  const realv position[3] = {p.x, p.y, p.z};
+  for (int c = 0; c < 3; ++c) {  // differences of floats are exact as hi + lo
+    l[c].hi = two_sum((realv)light[c], -position[c], &l[c].lo);
+    v[c].hi = two_sum((realv)observer[c], -position[c], &v[c].lo);
+  }
+  ff_normalize(&n[0], &n[1], &n[2]);
+  ff_normalize(&l[0], &l[1], &l[2]);
+  ff_normalize(&v[0], &v[1], &v[2]);
+  ffv cos_normal = ff_add(ff_add(ff_mul(n[0], l[0]), ff_mul(n[1], l[1])), ff_mul(n[2], l[2]));
+  ffv twice_cos = {2 * cos_normal.hi, 2 * cos_normal.lo};
+  ffv squared = {0, 0};
+  for (int c = 0; c < 3; ++c) {
+    ffv k_minus_v = ff_sub(ff_sub(ff_mul(twice_cos, n[c]), l[c]), v[c]);
+    squared = ff_add(squared, ff_mul(k_minus_v, k_minus_v));
+  }
+  return (realv)0.5 * (squared.hi + squared.lo);
 }
 #endif
 
@@ -475,17 +556,17 @@ __kernel void shade(__global const float* restrict position_x,
     maskv lobe_lanes = has_specular & (observer_distance > 0) & (shininess != 0);
 #ifndef NO_SPECULAR
     // The lobe matters only while s < lobe_s_limit (LOBE_FLOOR): (1 - s)^alpha > floor.
-    // With fp64, specular_over_ambient = max_c ks_c / (ka_c sum I_c) is a lobe's largest
-    // share of the pixel per unit of I_m (see lobe_s_in_double).
+    // In precise, specular_over_ambient = max_c ks_c / (ka_c sum I_c) is a lobe's largest
+    // share of the pixel per unit of I_m (see lobe_s_exact).
     realv ambient_over_specular = (realv)INFINITY;
-#if defined(HAVE_FP64) && !defined(FAST) && !defined(REAL_DOUBLE)
+#ifdef LOBE_RESCUE
     realv specular_over_ambient = 0;
 #endif
     for (int c = 0; c < 3; ++c) {
       realv ka_c = ka[c], ks_c = ks[c];
       ambient_over_specular = select(ambient_over_specular, fmin(ambient_over_specular, ka_c / ks_c),
                                      ks_c > 0);
-#if defined(HAVE_FP64) && !defined(FAST) && !defined(REAL_DOUBLE)
+#ifdef LOBE_RESCUE
       specular_over_ambient = fmax(specular_over_ambient, ks_c / (ka_c * ambient_intensity[c]));
 #endif
     }
@@ -585,7 +666,7 @@ __kernel void shade(__global const float* restrict position_x,
         {
           // Lanes outside the lobe get a harmless argument (cos or s of 0.5).
           realv lobe = specular_lobe(select((realv)0.5, lobe_argument, in_lobe), shininess);
-#if defined(HAVE_FP64) && !defined(FAST) && !defined(REAL_DOUBLE)
+#ifdef LOBE_RESCUE
           // The float lobe's error is about alpha 3e-8 sqrt(s) / (1 - s) of itself; where
           // that times its share of the pixel (bounded by ks lobe I_m / (ka sum I)) could
           // pass 1e-6, s is recomputed in double.
@@ -594,7 +675,7 @@ __kernel void shade(__global const float* restrict position_x,
               in_lobe & (shininess * (realv)3e-8f * sqrt(s) * lobe * light_peak *
                              specular_over_ambient > (realv)1e-6f * ((realv)1 - s));
           if (any_lane(needs_double)) {
-            realv exact_s = lobe_s_in_double(p, raw_normal_of(group, geometry, normal_x, normal_y,
+            realv exact_s = lobe_s_exact(p, raw_normal_of(group, geometry, normal_x, normal_y,
                                                                normal_z),
                                              light[0], light[1], light[2], observer_x, observer_y,
                                              observer_z);

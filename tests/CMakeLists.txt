@@ -53,6 +53,16 @@ add_test(NAME device_group.two_pocl_devices COMMAND phongcl_tests --gtest_filter
 set_tests_properties(device_group.two_pocl_devices PROPERTIES
   ENVIRONMENT "POCL_DEVICES=pthread pthread" TIMEOUT 300)
 
+# The stress suite on a device without double precision: precise's and fast's bounds must
+# hold there too (the shim hides cl_khr_fp64 from every device).
+add_executable(phongcl_stress_without_fp64 stress_without_fp64.cpp)
+target_compile_options(phongcl_stress_without_fp64 PRIVATE ${PHONGCL_WARNINGS})
+target_link_libraries(phongcl_stress_without_fp64 PRIVATE phongcl GTest::gtest_main)
+add_dependencies(phongcl_stress_without_fp64 phongcl_no_fp64_shim)
+add_test(NAME stress.without_fp64 COMMAND phongcl_stress_without_fp64)
+set_tests_properties(stress.without_fp64 PROPERTIES
+  ENVIRONMENT "LD_PRELOAD=$<TARGET_FILE:phongcl_no_fp64_shim>" TIMEOUT 300)
+
 # Every kernel variant on a tiny input, for scripts/oclgrind.sh (Oclgrind's checks).
 add_executable(phongcl_variants shade_variants.cpp)
 target_compile_options(phongcl_variants PRIVATE ${PHONGCL_WARNINGS})
