@@ -42,6 +42,21 @@ void write_exr(const std::string& file, int width, int height,
   ASSERT_TRUE(out->close()) << out->geterror();
 }
 
+// Root reads a file whatever its mode, so where the tests run as root the tests of
+// unreadable files run the tool as the user nobody (setpriv, from util-linux); "" where
+// they already run without root's powers.
+std::string unprivileged_user() {
+  return ::geteuid() == 0 ? "HOME=/tmp setpriv --reuid=nobody --regid=nogroup --clear-groups"
+                          : "";
+}
+
+// Whether the tool can be started with that prefix (nobody must be able to reach the build
+// directory: not so under a private home directory).
+bool tool_runs_as(const std::string& prefix) {
+  return prefix.empty() ||
+         std::system((prefix + " test -x " + PHONGCL_TOOL_PATH + " 2>/dev/null").c_str()) == 0;
+}
+
 class BadInput : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -90,9 +105,9 @@ class BadInput : public ::testing::Test {
   // Exit code 1; exactly one line on stderr, containing `file` and `problem`; and the
   // directory of inputs exactly as before: no output, no temporary, every input unchanged.
   void expect_refused(const std::string& arguments, const std::string& file,
-                      const std::string& problem) const {
+                      const std::string& problem, const std::string& env = "") const {
     const auto before = snapshot(dir_);
-    const ToolResult result = run_tool(arguments, capture_);
+    const ToolResult result = run_tool(arguments, capture_, env);
     RecordProperty("stderr", result.err);  // in --gtest_output=xml, for review
     EXPECT_EQ(result.exit_code, 1) << arguments << "\n" << result.err;
     EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
@@ -113,12 +128,10 @@ TEST_F(BadInput, MissingGBuffer) {
 }
 
 TEST_F(BadInput, UnreadableGBuffer) {
-  if (::geteuid() == 0) {
-    GTEST_SKIP() << "running as root, where chmod 000 does not prevent reading; "
-                    "GBufferThatIsADirectory covers a path that cannot be read";
-  }
+  const std::string user = unprivileged_user();
+  if (!tool_runs_as(user)) GTEST_SKIP() << "the user nobody cannot reach the tool here";
   fs::permissions(path("g.exr"), fs::perms::none);
-  expect_refused(render(path("g.exr"), path("s.json")), "g.exr", "cannot read image");
+  expect_refused(render(path("g.exr"), path("s.json")), "g.exr", "cannot read image", user);
 }
 
 TEST_F(BadInput, GBufferThatIsADirectory) {
@@ -205,12 +218,10 @@ TEST_F(BadInput, MissingScene) {
 }
 
 TEST_F(BadInput, UnreadableScene) {
-  if (::geteuid() == 0) {
-    GTEST_SKIP() << "running as root, where chmod 000 does not prevent reading; "
-                    "SceneThatIsADirectory covers a path that cannot be read";
-  }
+  const std::string user = unprivileged_user();
+  if (!tool_runs_as(user)) GTEST_SKIP() << "the user nobody cannot reach the tool here";
   fs::permissions(path("s.json"), fs::perms::none);
-  expect_refused(render(path("g.exr"), path("s.json")), "s.json", "cannot open");
+  expect_refused(render(path("g.exr"), path("s.json")), "s.json", "cannot open", user);
 }
 
 TEST_F(BadInput, SceneThatIsADirectory) {
