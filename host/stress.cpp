@@ -197,7 +197,7 @@ std::vector<StressCase> stress_cases() {
     add(grazing_case(cosine), "grazing", exponent_name("cos(theta_n) about", cosine));
   }
   add(grazing_case(0), "grazing", "lights in the tangent plane");
-  for (double cosine : {1e-5, 1e-3, 3e-2}) {
+  for (double cosine : {1e-7, 1e-5, 1e-3, 3e-2}) {
     // Diffuse alone on a sheet whose normal is no axis (so the dot product of rounded unit
     // vectors has rounding in every term): the grazing cosine is the whole pixel.
     StressCase c = tilted_grazing_case(cosine);

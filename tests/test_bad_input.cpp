@@ -46,8 +46,7 @@ void write_exr(const std::string& file, int width, int height,
 // unreadable files run the tool as the user nobody (setpriv, from util-linux); "" where
 // they already run without root's powers.
 std::string unprivileged_user() {
-  return ::geteuid() == 0 ? "HOME=/tmp setpriv --reuid=nobody --regid=nogroup --clear-groups"
-                          : "";
+  return ::geteuid() == 0 ? "HOME=/tmp setpriv --reuid=nobody --regid=nogroup --clear-groups" : "";
 }
 
 // Whether the tool can be started with that prefix (nobody must be able to reach the build

@@ -1,6 +1,7 @@
 // Configurations whose answer is known in closed form (SPEC section 2).
 #include <cmath>
 
+#include "reference_model.hpp"
 #include "test_helpers.hpp"
 
 namespace phongcl::testing {
@@ -176,8 +177,13 @@ TEST_P(ClosedForm, RangedLightFadesAsOneMinusDistanceToTheFourthSquared) {
 }
 
 TEST_P(ClosedForm, NormalLengthDoesNotMatter) {
+  // Held against the C++ double model first, so the self-consistency below cannot pass
+  // on a pixel that is wrong at every length.
   const Scene scene = scene_with({0, 0, 5}, {1, 1, 3}, 24.5f);
-  const Rgb unit = shade_one(one_pixel({0, 0, 0}, {0, 0, 1}), scene, GetParam());
+  const GBuffer unit_pixel = one_pixel({0, 0, 0}, {0, 0, 1});
+  const Rgb unit = shade_one(unit_pixel, scene, GetParam());
+  const Image truth = reference_shade(unit_pixel, scene);
+  expect_rgb_near(unit, {truth.plane(0)[0], truth.plane(1)[0], truth.plane(2)[0]}, GetParam());
   for (float length : {1e-20f, 1e-3f, 7.0f, 1e20f}) {
     const Rgb scaled = shade_one(one_pixel({0, 0, 0}, {0, 0, length}), scene, GetParam());
     expect_rgb_near(scaled, {unit[0], unit[1], unit[2]}, GetParam());

@@ -1,6 +1,8 @@
 // Skipping what the scene does not need: culled lights change nothing beyond float
 // rounding, tolerance skips stay within their bound, and the statistics add up.
+#include <algorithm>
 #include <filesystem>
+#include <phongcl/stress.hpp>
 
 #include "reference_model.hpp"
 #include "test_helpers.hpp"
@@ -50,6 +52,26 @@ TEST(Culling, LightsBehindEverySurfaceOfATileAreCulled) {
   EXPECT_EQ(stats.pairs_evaluated, 0u);
   EXPECT_EQ(stats.pairs_total, 20u * floor.pixel_count());
   EXPECT_LE(compare_images(image, reference_shade(floor, scene)).max_relative, 1e-6);
+}
+
+TEST(Culling, LightsBarelyInFrontOfEverySurfaceAreKept) {
+  // Lights 100 away at elevation 1e-7 over a tilted diffuse-only sheet: N.(L - p) is
+  // within the culling margin of zero but positive, so the lights must stay; culled, every
+  // pixel would lose its whole value.
+  const std::vector<StressCase> cases = stress_cases();
+  const auto found = std::find_if(cases.begin(), cases.end(), [](const StressCase& c) {
+    return c.name == "diffuse only, tilted, cos(theta_n) about 1e-07";
+  });
+  ASSERT_NE(found, cases.end());
+  StressCase c = *found;
+  ShadeStats stats;
+  ShadeOptions options;
+  options.stats = &stats;
+  options.culling = Culling::always;
+  const Image image = shared_context().shade(c.gbuffer, c.scene, options);
+  EXPECT_EQ(stats.pairs_evaluated, stats.pairs_total);
+  EXPECT_LE(compare_images(image, reference_shade(c.gbuffer, c.scene)).max_relative,
+            relative_bound(Mode::precise));
 }
 
 TEST(Culling, BackgroundPixelsAndTilesCostNothing) {

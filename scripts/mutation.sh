@@ -1,0 +1,129 @@
+#!/usr/bin/env bash
+# Mutation testing: each mutation below changes the kernels or the host in a way that makes
+# the model, a guarantee or a skip wrong; the tests named beside it must then fail. The run
+# fails unless every mutation is caught.
+#
+#   scripts/mutation.sh              # every mutation (about 10 minutes on 2 cores)
+#   scripts/mutation.sh NAME ...     # only these
+#
+# It works on a copy of the working tree's tracked files in build-mutation/ (the tree itself
+# is never changed), builds there once, then for each mutation: applies it (the original
+# text must occur in the file, else the list is out of date and the run fails), rebuilds
+# what it touches (a kernel change rebuilds only the embedded source and the library),
+# runs the tests, and restores the file.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+work=build-mutation
+tree=$work/tree
+build=$work/build
+
+# The tests a mutation runs: the suites that check results against the C++ double model,
+# closed forms, the stress cases, culling and the error measure.
+model_tests='*ClosedForm*:*AgainstReference*:*Stress*:Culling*:*Degenerate*:CompareImages*:*ZeroCopy*'
+
+# name | file | original text | mutated text | test filter (default: model_tests)
+mutations=(
+  "ambient from the mean intensity|host/context.cpp|packed.ambient_intensity[c] += intensity;|packed.ambient_intensity[c] += intensity / double(scene.lights.size());|"
+  "mirror direction without its factor 2 (precise)|kernels/phong.cl|fma((realv)2 * cos_normal, n.x, -l.x)|fma((realv)1 * cos_normal, n.x, -l.x)|"
+  "mirror direction without its factor 2 (fast)|kernels/phong.cl|fma((realv)2 * cos_normal, n_dot_v, -light_dot_v)|fma((realv)1 * cos_normal, n_dot_v, -light_dot_v)|"
+  "pseudo-Lambertian lobe without the cos(theta_n) > 0 gate|kernels/phong.cl|select((realv)0, (realv)1, lit & lambertian_lobe)|select((realv)0, (realv)1, lambertian_lobe)|"
+  "accurate cosine switched off (precise)|kernels/phong.cl|#define ACCURATE_COS_BELOW 5e-2f|#define ACCURATE_COS_BELOW 0.0f|"
+  "range window (d/R)^2 instead of (d/R)^4|kernels/phong.cl|clamp((realv)1 - q2 * q2, (realv)0, (realv)1)|clamp((realv)1 - q2, (realv)0, (realv)1)|"
+  "culling margin of the wrong sign|host/culling.cpp|return bound < -kMargin * scale;|return bound < kMargin * scale;|"
+  "culling range test without its margin, halved|host/culling.cpp|light.range * (1 + kMargin)|light.range * 0.5|"
+  "tolerance bound times 10|host/culling.cpp|<= tolerance * b.ambient_low[c] * ambient_total[c]|<= 10 * tolerance * b.ambient_low[c] * ambient_total[c]|"
+  "lobe floor times 1000 (precise)|kernels/phong.cl|#define LOBE_FLOOR 0x1p-24f|#define LOBE_FLOOR 0x1p-14f|"
+  "zero normals not background|kernels/phong.cl|(raw_normal.x != 0 \| raw_normal.y != 0 \| raw_normal.z != 0) &|(raw_normal.x == raw_normal.x) &|"
+  "rows not padded to whole vectors|host/context.cpp|(std::size_t(gbuffer.width) + job.vector_width - 1) / job.vector_width * job.vector_width|std::size_t(gbuffer.width)|"
+  "light blocks not summed (only the last block counts)|kernels/phong.cl|diffuse_sum_r += block_diffuse_r;|diffuse_sum_r = block_diffuse_r;|"
+  "intensity scaling exponent off by one|host/context.cpp|std::ldexp(double(light.intensity[c]), -packed.intensity_exponent)|std::ldexp(double(light.intensity[c]), -packed.intensity_exponent - 1)|"
+  "lobe rescue never taken (fp64 and float-float)|kernels/phong.cl|if (any_lane(needs_double)) {|if (false && any_lane(needs_double)) {|*Stress*:*ClosedForm*"
+  "error measure with a floor of 1e-3 instead of 1e-6|host/compare.cpp|const double floor = 1e-6 * largest;|const double floor = 1e-3 * largest;|"
+)
+
+selected=("$@")
+want() {
+  ((${#selected[@]} == 0)) && return 0
+  local name
+  for name in "${selected[@]}"; do [ "$name" = "$1" ] && return 0; done
+  return 1
+}
+
+start=$SECONDS
+echo "=== mutation: copying the tracked files to $tree and building"
+rm -rf "$tree"
+mkdir -p "$tree" "$build"
+git ls-files -z | tar --null -T - -cf - | tar -xf - -C "$tree"
+cmake -S "$tree" -B "$build" -DCMAKE_BUILD_TYPE=Release -DPHONGCL_BUILD_BENCH=OFF >/dev/null
+cmake --build "$build" -j "$(nproc)" --target phongcl_tests phongcl_stress_without_fp64 phongcl_tool \
+  phongcl_no_fp64_shim >/dev/null
+shim=$(find "$build/tests" -name 'libphongcl_no_fp64_shim.so' | head -n 1)
+
+# Runs the tests of one mutation; true if they pass (the mutation survived).
+tests_pass() {
+  local filter=$1
+  "$build/tests/phongcl_tests" --gtest_filter="$filter" >"$work/last_run.txt" 2>&1 || return 1
+  # The device without fp64 takes the float-float rescue: its stress suite counts too.
+  if [[ $filter == *Stress* ]]; then
+    LD_PRELOAD=$shim "$build/tests/phongcl_stress_without_fp64" >>"$work/last_run.txt" 2>&1 ||
+      return 1
+  fi
+  return 0
+}
+
+echo "=== mutation: the unmutated tree must pass"
+if ! tests_pass "$model_tests"; then
+  echo "mutation: the tests fail before any mutation; see $work/last_run.txt" >&2
+  exit 1
+fi
+
+caught=0 survived=0 ran=0
+report=()
+for entry in "${mutations[@]}"; do
+  IFS='|' read -r name file original mutated filter <<<"${entry//\\|/$'\x1f'}"
+  original=${original//$'\x1f'/|}
+  mutated=${mutated//$'\x1f'/|}
+  name=${name//$'\x1f'/|}
+  want "$name" || continue
+  filter=${filter:-$model_tests}
+  ran=$((ran + 1))
+  target=$tree/$file
+  cp "$target" "$work/original"
+  if ! FROM=$original TO=$mutated python3 - "$target" <<'EOF'
+import os, sys
+path = sys.argv[1]
+text = open(path).read()
+if os.environ["FROM"] not in text:
+    sys.exit(1)
+open(path, "w").write(text.replace(os.environ["FROM"], os.environ["TO"]))
+EOF
+  then
+    echo "mutation: '$name': the text to mutate is not in $file any more; update the list" >&2
+    exit 1
+  fi
+  mutation_start=$SECONDS
+  if ! cmake --build "$build" -j "$(nproc)" --target phongcl_tests phongcl_stress_without_fp64 phongcl_tool \
+    >"$work/last_build.txt" 2>&1; then
+    verdict="caught (does not build)"
+    caught=$((caught + 1))
+  elif tests_pass "$filter"; then
+    verdict="SURVIVED"
+    survived=$((survived + 1))
+  else
+    first=$(grep -m1 -E '^\[  FAILED  \]' "$work/last_run.txt" |
+      sed 's/^\[  FAILED  \] //; s/, where.*//; s/ ([0-9]* ms)$//' || true)
+    failed=$(grep -cE '^\[  FAILED  \] .*\([0-9]+ ms\)$' "$work/last_run.txt" || true)
+    verdict="caught: $failed tests fail, first ${first:-?}"
+    caught=$((caught + 1))
+  fi
+  cp "$work/original" "$target"
+  report+=("$(printf '%-58s %s (%d s)' "$name" "$verdict" $((SECONDS - mutation_start)))")
+  echo "=== mutation: ${report[-1]}"
+done
+# Leave the copy built as it is checked in.
+cmake --build "$build" -j "$(nproc)" --target phongcl_tests phongcl_stress_without_fp64 phongcl_tool >/dev/null
+
+echo
+echo "mutations: $ran, caught $caught, survived $survived ($((SECONDS - start)) s)"
+printf '  %s\n' "${report[@]}"
+((survived == 0))
