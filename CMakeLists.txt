@@ -100,6 +100,7 @@ add_executable(phongcl_tool tools/phongcl.cpp)
 set_target_properties(phongcl_tool PROPERTIES OUTPUT_NAME phongcl)
 target_compile_options(phongcl_tool PRIVATE ${PHONGCL_WARNINGS})
 target_link_libraries(phongcl_tool PRIVATE phongcl CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(phongcl_tool PRIVATE PHONGCL_VERSION="${PROJECT_VERSION}")
 
 # Synthetic frame sequences for scripts/sequence_bench.sh (not installed).
 add_executable(phongcl_make_frames tools/make_frames.cpp)

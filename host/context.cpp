@@ -242,8 +242,13 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
   try {
     // The program first: if its build fails, no upload from the caller's memory is left
     // in flight behind the exception.
+    const auto build_start = std::chrono::steady_clock::now();
     cl::Program program = cached_program(device, kernels::phong_source,
                                          build_options(options.mode, options.aov, scene, info));
+    if (options.stats != nullptr) {
+      options.stats->seconds_build =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
+    }
     job.kernel = cl::Kernel(program, "shade");
     job.work_group_size =
         std::min(kWorkGroupSize, job.kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device));
@@ -403,7 +408,7 @@ Context::Context(int device_index) : impl_(std::make_unique<Impl>()) {
   std::vector<cl::Device> devices = all_opencl_devices();
   if (device_index < 0 || std::size_t(device_index) >= devices.size()) {
     throw Error("device " + std::to_string(device_index) + " does not exist (there are " +
-                std::to_string(devices.size()) + "; see 'phongcl info')");
+                std::to_string(devices.size()) + "; list_devices() lists them)");
   }
   impl_->device = devices[std::size_t(device_index)];
   impl_->info = describe_device(impl_->device, device_index);
@@ -447,7 +452,8 @@ void Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptio
   Impl::Job job = impl_->prepare(lease.queue(), gbuffer, scene, options, std::move(image));
   try {
     lease.queue().finish();
-    options.stats->seconds_upload = seconds_since(upload_start) - options.stats->seconds_cull;
+    options.stats->seconds_upload =
+        seconds_since(upload_start) - options.stats->seconds_cull - options.stats->seconds_build;
     cl::Event done = impl_->enqueue(lease.queue(), job);
     if (job.pixel_count > 0) {
       done.wait();

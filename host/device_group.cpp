@@ -75,7 +75,7 @@ std::vector<int> platform_device_indices(int device_index) {
   const std::vector<DeviceInfo> devices = list_devices();
   if (device_index < 0 || std::size_t(device_index) >= devices.size()) {
     throw Error("device " + std::to_string(device_index) + " does not exist (there are " +
-                std::to_string(devices.size()) + "; see 'phongcl info')");
+                std::to_string(devices.size()) + "; list_devices() lists them)");
   }
   std::vector<int> indices;
   for (const DeviceInfo& device : devices) {
@@ -96,7 +96,7 @@ std::vector<int> parse_device_list(const std::string& text) {
     char* item_end = nullptr;
     const long index = std::strtol(item.c_str(), &item_end, 10);
     if (item.empty() || *item_end != '\0' || index < 0 || index > 1'000'000) {
-      throw Error("--devices '" + text + "': expected 'all' or device indices such as 0,1");
+      throw Error("device list '" + text + "': expected 'all' or device indices such as 0,1");
     }
     indices.push_back(int(index));
     begin = end + 1;
@@ -161,6 +161,7 @@ void add_band_stats(ShadeStats& total, const ShadeStats& band) {
   total.pairs_evaluated += band.pairs_evaluated;
   total.tile_size = band.tile_size;
   total.seconds_cull = std::max(total.seconds_cull, band.seconds_cull);
+  total.seconds_build = std::max(total.seconds_build, band.seconds_build);
   total.seconds_upload = std::max(total.seconds_upload, band.seconds_upload);
   total.seconds_kernel = std::max(total.seconds_kernel, band.seconds_kernel);
   total.seconds_read_back = std::max(total.seconds_read_back, band.seconds_read_back);

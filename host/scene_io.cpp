@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <phongcl/error.hpp>
 #include <phongcl/io.hpp>
+#include <set>
 #include <string>
 #include <utility>
 
@@ -170,13 +171,30 @@ void check_scene_bytes(std::size_t bytes, const std::string& where, const Limits
 Scene parse_scene(const std::string& json_text, const std::string& where, const Limits& limits) {
   check_scene_bytes(json_text.size(), where, limits);
   json root;
+  // JSON allows a key twice in one object and parsers differ on which one wins
+  // (nlohmann keeps the last): refused, like an unknown key, so no value is lost silently.
+  std::vector<std::set<std::string>> open_objects;
+  std::string duplicate;
+  const json::parser_callback_t find_duplicates = [&](int, json::parse_event_t event,
+                                                      json& parsed) {
+    if (event == json::parse_event_t::object_start) open_objects.emplace_back();
+    if (event == json::parse_event_t::object_end) open_objects.pop_back();
+    if (event == json::parse_event_t::key && !open_objects.back().insert(parsed).second &&
+        duplicate.empty()) {
+      duplicate = parsed.get<std::string>();
+    }
+    return true;
+  };
   try {
-    root = json::parse(json_text);
+    root = json::parse(json_text, find_duplicates);
   } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
     // Drop the "[json.exception.parse_error.101] " prefix, which means nothing to a user.
     std::string message = e.what();
     message.erase(0, message.find("] ") == std::string::npos ? 0 : message.find("] ") + 2);
     throw Error(where + ": not valid JSON: " + detail::one_line(message));
+  }
+  if (!duplicate.empty()) {
+    throw Error(where + ": key '" + duplicate + "' is given twice in one object");
   }
   return SceneReader(where, limits).read(root);
 }

@@ -104,8 +104,12 @@ std::pair<int, int> parse_frame_range(const std::string& text) {
   char dash = 0, extra = 0;
   const int fields = std::sscanf(text.c_str(), "%d%c%d%c", &first, &dash, &last, &extra);
   if (fields == 1) last = first;
-  if (!((fields == 1) || (fields == 3 && dash == '-')) || first < 0 || last < first) {
-    throw Error("--frames '" + text + "': expected FIRST-LAST, e.g. 1-16, or one frame number");
+  if (!((fields == 1) || (fields == 3 && dash == '-')) || first < 0) {
+    throw Error("frame range '" + text + "': expected FIRST-LAST, e.g. 1-16, or one frame number");
+  }
+  if (last < first) {
+    throw Error("frame range '" + text + "': FIRST (" + std::to_string(first) +
+                ") comes after LAST (" + std::to_string(last) + ")");
   }
   return {first, last};
 }
@@ -118,9 +122,14 @@ void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence) {
                 "': the output of several frames needs a frame number such as %04d");
   }
   FrameLoader loader(sequence);
-  auto save = [&sequence](Image image, int frame) {
+  auto save = [&sequence](Image image, int frame, ShadeStats stats) {
     save_image(image, frame_path(sequence.out_pattern, frame), sequence.save);
+    if (sequence.frame_written) sequence.frame_written(frame, image, stats);
   };
+  // Each frame's statistics of its own, where the caller asked for statistics.
+  ShadeOptions shade = sequence.shade;
+  ShadeStats frame_stats;
+  if (shade.stats != nullptr) shade.stats = &frame_stats;
 
   FrameInput current = loader.load(sequence.first_frame);
   std::future<void> previous_save;
@@ -129,12 +138,13 @@ void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence) {
     if (frame < sequence.last_frame) {
       next_load = std::async(std::launch::async, &FrameLoader::load, &loader, frame + 1);
     }
-    Image image = devices.shade(*current.gbuffer, *current.scene, sequence.shade);
+    Image image = devices.shade(*current.gbuffer, *current.scene, shade);
     if (previous_save.valid()) {
       previous_save.get();
       if (sequence.progress) sequence.progress(frame - sequence.first_frame, frame_count);
     }
-    previous_save = std::async(std::launch::async, save, std::move(image), frame);
+    previous_save = std::async(std::launch::async, save, std::move(image), frame, frame_stats);
+    if (sequence.shade.stats != nullptr) *sequence.shade.stats = frame_stats;  // the last frame's
     // A failed load of frame k+1 is reported after frame k is written (the future of
     // previous_save waits in its destructor), as a frame-by-frame run would leave it.
     if (next_load.valid()) current = next_load.get();

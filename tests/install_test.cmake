@@ -20,12 +20,15 @@ if(CONSUMER STREQUAL "pkg-config")
   get_filename_component(pc_dir ${pc_file} DIRECTORY)
   set(ENV{PKG_CONFIG_PATH} ${pc_dir})
   file(MAKE_DIRECTORY ${WORK_DIR}/consumer)
-  run(sh -c "g++ -o ${WORK_DIR}/consumer/consumer ${SOURCE_DIR}/tests/consumer/main.cpp \
-             $(pkg-config --cflags --libs phongcl)")
-  # pkg-config names no run path: the library is found as an installed one would be.
-  execute_process(COMMAND pkg-config --variable=libdir phongcl OUTPUT_VARIABLE libdir
-                  OUTPUT_STRIP_TRAILING_WHITESPACE)
-  set(ENV{LD_LIBRARY_PATH} ${libdir})
+  # The user's own -std stays (the .pc file sets none), and the program starts without
+  # LD_LIBRARY_PATH: the .pc file's Libs carry the run path of the installed library.
+  run(sh -c "g++ -std=c++20 -o ${WORK_DIR}/consumer/consumer \
+             ${SOURCE_DIR}/tests/consumer/main.cpp $(pkg-config --cflags --libs phongcl)")
+  execute_process(COMMAND sh -c "pkg-config --cflags phongcl | grep -q -- -std="
+                  RESULT_VARIABLE has_std)
+  if(has_std EQUAL 0)
+    message(FATAL_ERROR "phongcl.pc's Cflags set -std, overriding the user's")
+  endif()
 else()
   run(${CMAKE_COMMAND} -S ${SOURCE_DIR}/tests/consumer -B ${WORK_DIR}/consumer
       -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DCMAKE_BUILD_TYPE=Release)

@@ -228,6 +228,12 @@ TEST_F(BadInput, SceneThatIsADirectory) {
   expect_refused(render(path("g.exr"), path("dir.json")), "dir.json", "is a directory");
 }
 
+TEST_F(BadInput, SceneWithAKeyGivenTwiceIsRefused) {
+  write_text("twice.json", file_bytes(path("s.json")).replace(1, 0, "\"observer\": [1, 2, 3], "));
+  expect_refused(render(path("g.exr"), path("twice.json")), "twice.json",
+                 "key 'observer' is given twice in one object");
+}
+
 TEST_F(BadInput, SceneThatIsNotJson) {
   write_text("bad.json", "{ \"observer\": [0, 0, ");
   expect_refused(render(path("g.exr"), path("bad.json")), "bad.json", "not valid JSON");

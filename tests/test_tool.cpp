@@ -169,9 +169,58 @@ TEST_F(Tool, MissingRequiredOptionIsAnError) {
   expect_bad_input("render --gbuffer " + path("g.exr") + " --out " + path("out.exr"), "--scene");
 }
 
-TEST_F(Tool, NoSubcommandIsAnError) {
+TEST_F(Tool, NoCommandPrintsTheHelp) {
   const ToolRun result = run("");
-  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  for (const char* command : {"demo", "render", "bench", "stress", "info"}) {
+    EXPECT_NE(result.out.find(command), std::string::npos) << command << "\n" << result.out;
+  }
+}
+
+TEST_F(Tool, AnUnknownCommandIsNamedWithTheOnesThatExist) {
+  expect_bad_input("rendr --gbuffer g.exr", "unknown command 'rendr' (expected demo, render");
+}
+
+TEST_F(Tool, VersionAndDefaultsInTheHelp) {
+  const ToolRun version = run("--version");
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_EQ(version.out.rfind("phongcl ", 0), 0u) << version.out;
+  const ToolRun help = run("render --help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("precise"), std::string::npos) << help.out;  // --mode's default
+}
+
+TEST_F(Tool, DeviceMayFollowTheCommand) {
+  const ToolRun result = run("render --gbuffer " + path("g.exr") + " --scene " + path("s.json") +
+                             " --out " + path("out.exr") + " --device 0");
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_EQ(result.out, "wrote " + path("out.exr") + "\n");
+}
+
+TEST_F(Tool, FramesBackwardsSayWhatIsWrong) {
+  expect_bad_input("render --gbuffer " + path("g.exr") + " --scene " + path("s.json") + " --out " +
+                       path("o_%d.exr") + " --frames 5-1",
+                   "FIRST (5) comes after LAST (1)", "o_5.exr");
+}
+
+TEST_F(Tool, AovWithAnEightBitOutputIsRefused) {
+  expect_bad_input("render --gbuffer " + path("g.exr") + " --scene " + path("s.json") + " --out " +
+                       path("out.png") + " --aov",
+                   "--aov adds EXR channels", "out.png");
+}
+
+TEST_F(Tool, SequenceWithStatsAndLightCountDoesWhatASingleRenderDoes) {
+  const ToolRun result =
+      run("render --gbuffer " + path("g.exr") + " --scene " + path("s.json") + " --out " +
+          path("o_%d.exr") + " --frames 1-2 --stats --aov lightcount");
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  for (int frame : {1, 2}) {
+    EXPECT_TRUE(fs::exists(path("o_" + std::to_string(frame) + ".exr.lightcount.png"))) << frame;
+    EXPECT_NE(result.err.find("frame " + std::to_string(frame) + ": pixel-light pairs evaluated"),
+              std::string::npos)
+        << result.err;
+  }
+  EXPECT_NE(result.err.find("build "), std::string::npos) << result.err;  // its own stage
 }
 
 }  // namespace

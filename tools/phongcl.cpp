@@ -1,6 +1,7 @@
 // The phongcl command-line tool (SPEC section 5): demo, render, bench, info.
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -53,17 +54,22 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
+// The stage times of one shade on stderr; load and save where they are >= 0 (a frame of a
+// sequence is loaded and saved on other threads, overlapping the shading).
 void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double seconds_save) {
   const double share =
       stats.pairs_total > 0 ? 100.0 * double(stats.pairs_evaluated) / double(stats.pairs_total) : 0;
-  std::fprintf(stderr,
-               "pixel-light pairs evaluated: %llu of %llu (%.3g%%), tiles of %dx%d pixels\n"
-               "time: load %.4f s, cull %.4f s, upload %.4f s, kernel %.4f s, read back %.4f s, "
-               "save %.4f s\n",
-               static_cast<unsigned long long>(stats.pairs_evaluated),
-               static_cast<unsigned long long>(stats.pairs_total), share, stats.tile_size,
-               stats.tile_size, seconds_load, stats.seconds_cull, stats.seconds_upload,
-               stats.seconds_kernel, stats.seconds_read_back, seconds_save);
+  std::fprintf(
+      stderr, "pixel-light pairs evaluated: %llu of %llu (%.3g%%), tiles of %dx%d pixels\n",
+      static_cast<unsigned long long>(stats.pairs_evaluated),
+      static_cast<unsigned long long>(stats.pairs_total), share, stats.tile_size, stats.tile_size);
+  std::fprintf(stderr, "time:");
+  if (seconds_load >= 0) std::fprintf(stderr, " load %.4f s,", seconds_load);
+  std::fprintf(stderr, " cull %.4f s, build %.4f s, upload %.4f s, kernel %.4f s, read back %.4f s",
+               stats.seconds_cull, stats.seconds_build, stats.seconds_upload, stats.seconds_kernel,
+               stats.seconds_read_back);
+  if (seconds_save >= 0) std::fprintf(stderr, ", save %.4f s", seconds_save);
+  std::fprintf(stderr, "\n");
 }
 
 // Writes <out>.lightcount.png: the "lightcount" channel as a heat map from black (no
@@ -84,6 +90,16 @@ void save_light_count_heat_map(const phongcl::Image& image, const std::string& o
     heat.plane(2)[i] = std::clamp(3 * t - 2, 0.0f, 1.0f);
   }
   phongcl::save_image(heat, out + ".lightcount.png");
+  std::printf(
+      "wrote %s.lightcount.png (lights per tile: black 0, red %.0f, yellow %.0f, white %.0f)\n",
+      out.c_str(), double(most) / 3, 2 * double(most) / 3, double(most));
+}
+
+bool has_extension(const std::string& path, const std::string& extension) {
+  std::string actual = std::filesystem::path(path).extension().string();
+  std::transform(actual.begin(), actual.end(), actual.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
+  return actual == extension;
 }
 
 double median(std::vector<double> values) {
@@ -229,11 +245,14 @@ void print_info() {
 
 int main(int argc, char** argv) {
   CLI::App app{"phongcl: Phong deferred shading of G-buffers with OpenCL"};
-  app.require_subcommand(1);
+  app.require_subcommand(0, 1);
+  app.set_version_flag("--version", std::string("phongcl ") + PHONGCL_VERSION);
+  app.option_defaults()->always_capture_default();  // help shows every default
   std::optional<int> device;
-  app.add_option("--device", device,
-                 "OpenCL device index (see 'phongcl info'); default: "
-                 "PHONGCL_DEVICE, else the first CPU device");
+  const char* const device_help =
+      "OpenCL device index (see 'phongcl info'); default: PHONGCL_DEVICE, else the first "
+      "CPU device";
+  app.add_option("--device", device, device_help);
   std::string mode_name = "precise";
   float exposure = 0;
 
@@ -313,13 +332,33 @@ int main(int argc, char** argv) {
       "stress", "error table of every mode on adversarial inputs (exit 3 if a bound fails)");
   stress->add_flag("--json", json, "print one JSON array");
 
+  // --device may come before the subcommand or after it.
+  for (CLI::App* command : {demo, render, bench, stress}) {
+    command->add_option("--device", device, device_help);
+  }
+
+  const std::vector<std::string> commands = {"demo", "render", "bench", "stress", "info"};
+  if (argc >= 2 && argv[1][0] != '-' &&
+      std::find(commands.begin(), commands.end(), argv[1]) == commands.end()) {
+    std::cerr << "phongcl: unknown command '" << argv[1]
+              << "' (expected demo, render, bench, stress or info; see phongcl --help)\n";
+    return 1;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {
     return app.exit(help);
+  } catch (const CLI::CallForVersion& version) {
+    return app.exit(version);
   } catch (const CLI::ParseError& error) {
-    std::cerr << "phongcl: " << error.what() << "\n";
+    std::cerr << "phongcl: " << error.what()
+              << " (see phongcl " + std::string(argc >= 2 && argv[1][0] != '-' ? argv[1] : "") +
+                     " --help)\n";
     return 1;
+  }
+  if (app.get_subcommands().empty()) {  // bare 'phongcl': what it can do
+    std::cout << app.help();
+    return 0;
   }
 
   try {
@@ -353,6 +392,11 @@ int main(int argc, char** argv) {
       options.tolerance = tolerance;
       phongcl::ShadeStats shade_stats;
       if (stats) options.stats = &shade_stats;
+      if (aov_option->count() > 0 && !has_extension(render_out, ".exr")) {
+        throw phongcl::Error(render_out +
+                             ": --aov adds EXR channels, which a PNG or JPEG cannot hold; use "
+                             "an .exr output");
+      }
       phongcl::DeviceGroup devices = open_device_group(device, device_list);
       if (!frames.empty()) {
         phongcl::SequenceOptions sequence;
@@ -364,12 +408,24 @@ int main(int argc, char** argv) {
         sequence.save = save_options;
         sequence.limits = limits;
         sequence.progress = phongcl::tool::stderr_progress_bar();
+        // Per frame, what a single render prints and writes besides the image.
+        sequence.frame_written = [&](int frame, const phongcl::Image& image,
+                                     const phongcl::ShadeStats& frame_stats) {
+          const std::string out = phongcl::frame_path(render_out, frame);
+          if (options.light_count_aov) save_light_count_heat_map(image, out);
+          if (stats) {
+            std::fprintf(stderr, "frame %d: ", frame);
+            print_stats(frame_stats, -1, -1);
+          }
+        };
         for (int frame = sequence.first_frame; frame <= sequence.last_frame; ++frame) {
           check_output_is_not_input(
               phongcl::frame_path(render_out, frame),
               {phongcl::frame_path(gbuffer_path, frame), phongcl::frame_path(scene_path, frame)});
         }
         phongcl::render_sequence(devices, sequence);
+        std::printf("wrote %d frames: %s\n", sequence.last_frame - sequence.first_frame + 1,
+                    render_out.c_str());
         return 0;
       }
       check_output_is_not_input(render_out, {gbuffer_path, scene_path});
@@ -381,6 +437,7 @@ int main(int argc, char** argv) {
       const phongcl::Image image = devices.shade(gbuffer, scene, options);
       const Clock::time_point save_start = Clock::now();
       phongcl::save_image(image, render_out, save_options);
+      std::printf("wrote %s\n", render_out.c_str());
       if (options.light_count_aov) save_light_count_heat_map(image, render_out);
       if (stats) print_stats(shade_stats, seconds_load, seconds_since(save_start));
       return 0;

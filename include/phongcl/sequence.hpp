@@ -33,6 +33,9 @@ struct SequenceOptions {
   Limits limits;
   // Called after each frame is written, with the frames written so far and the total.
   std::function<void(int frames_done, int frame_count)> progress;
+  // Called once per frame after its image is written, with the image and its statistics
+  // (filled in only when `shade.stats` is not null), from the thread that saved it.
+  std::function<void(int frame, const Image& image, const ShadeStats& stats)> frame_written;
 };
 
 void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence);
