@@ -28,7 +28,7 @@ include(GNUInstallDirs)
 # The installed tool finds the installed library next to it.
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
-# Dependencies, all from Debian 12 packages (see README).
+# Dependencies, all from Debian 12 packages (README, docs/building.md).
 find_package(OpenCL REQUIRED)                           # ocl-icd-opencl-dev, opencl-headers
 find_package(OpenCLHeaders REQUIRED)                    # opencl-c-headers
 find_package(OpenCLHeadersCpp REQUIRED)                 # opencl-clhpp-headers

@@ -1,4 +1,4 @@
-# Benchmarks (not tests): the Google Benchmark sweep phongcl_bench and the issue's table
+# Benchmarks (not tests): the Google Benchmark sweep phongcl_bench and the tables
 # phongcl_ratios, both against plain C++ baselines. scripts/bench.sh runs them.
 find_package(benchmark REQUIRED)  # libbenchmark-dev
 find_package(OpenMP REQUIRED)     # comes with g++

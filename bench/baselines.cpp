@@ -13,7 +13,7 @@ namespace phongcl::bench {
 namespace {
 
 // What a pixel needs from its material, with the light-independent work done once: the
-// ambient part is ka * (sum of intensities) for every pixel (SPEC section 2).
+// ambient part is ka * (sum of intensities) for every pixel (docs/model.md).
 struct MaterialTerms {
   float ambient[3];
   float diffuse[3];
@@ -67,7 +67,7 @@ struct Surface {
   float alpha;
 };
 
-// False for a background pixel (SPEC section 2).
+// False for a background pixel (docs/model.md).
 inline bool surface_at(const ShadingInputs& in, std::size_t i, Surface& s, int32_t& material) {
   const GBuffer& g = in.gbuffer;
   s.px = g.position_x[i];
@@ -100,7 +100,7 @@ struct LightWeights {
   float diffuse, specular;  // of the light's intensity in the diffuse and specular sums
 };
 
-// The light-dependent part of SPEC section 2 for one pixel and one light.
+// The light-dependent part of docs/model.md for one pixel and one light.
 inline LightWeights light_weights(const Surface& s, const Light& light) {
   const float dx = light.position[0] - s.px, dy = light.position[1] - s.py,
               dz = light.position[2] - s.pz;

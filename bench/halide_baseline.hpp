@@ -1,4 +1,4 @@
-// The peer a user would write instead of OpenCL: the Phong model (README, "The model") in
+// The peer a user would write instead of OpenCL: the Phong model (docs/model.md) in
 // Halide 14, on the G-buffer planes in place, the way a Halide user schedules it (x
 // vectorized by the native width, rows in parallel, lights as an RDom), compiled ahead of
 // time by bench/halide_phong_generator.cpp. Built only where Halide is installed

@@ -111,7 +111,7 @@ Pipeline::Pipeline(bool fast, bool several, const Halide::Target& target)
   // computed where they are stored. Two vectors of pixels per step of the light loop, the
   // fastest of the schedules tried (one vector per step, the per-pixel terms inlined or
   // computed per row: 1.1 to 1.35x slower with pow; Debian's autoschedulers were slower
-  // still when the issue measured them).
+  // still when they were measured on this machine).
   const int width = target.natural_vector_size<float>();
   Var pair("pair"), lane("lane");
   out.bound(c, 0, 3)

@@ -59,7 +59,7 @@ Variant peer_of(Variant variant) {
   return variant == Variant::fast ? Variant::halide_fast_pow : Variant::halide_pow;
 }
 
-// The goal for a row, "" where it sets none.
+// The goal for a row (whole shade >= 1.5x Halide within the mode's bound), "" where it sets none.
 std::string goal(const Case& c, Variant variant, double ratio, double error) {
   if (c.name == "128" || (variant != Variant::precise && variant != Variant::fast)) return "";
   const double bound = variant == Variant::precise ? 1e-5 : 1e-3;

@@ -1,4 +1,4 @@
-// The table of the work phongcl skips (issue: skip what the scene does not need), each
+// The table of the work phongcl skips (docs/skipping.md), each
 // row timed against its own comparison in the same run:
 //  - the same scene with and without specular (ks = 0 evaluates no lobe), precise;
 //  - 4,096 ranged lights over a 50 x 50 floor: tiled culling against the plain C++

@@ -16,7 +16,7 @@ enum class Variant {
   precise,
   fast,
   baseline_scalar,
-  baseline_openmp_literal,  // the issue's `parallel for simd` over pixels, as written
+  baseline_openmp_literal,  // `parallel for simd` over pixels, literally
   baseline_openmp_simd,     // the form GCC vectorizes: SIMD over blocks of pixels
   halide_pow,               // Halide 14, Halide::pow and 1 / sqrt
   halide_fast_pow           // Halide 14, Halide::fast_pow and fast_inverse_sqrt
@@ -26,7 +26,7 @@ const std::vector<Variant>& all_variants();
 std::string to_string(Variant variant);
 bool is_phongcl(Variant variant);  // reference, precise or fast
 
-// Flops per pixel·light, counted from SPEC section 2 with the per-pixel work (unit normal,
+// Flops per pixel·light, counted from docs/model.md with the per-pixel work (unit normal,
 // unit vector to the observer, ka * sum of intensities, the kd and ks products) outside
 // the light loop; one flop per add, subtract, multiply, sqrt or division, none for compares
 // and max, and pow counted as 3 (log2, multiply, exp2):

@@ -1,5 +1,5 @@
 // Private helper: write a file under a temporary name, then rename it into place, so that
-// no half-written output is ever visible under the final name (SPEC section 5).
+// no half-written output is ever visible under the final name (docs/cli.md).
 #pragma once
 
 #include <unistd.h>

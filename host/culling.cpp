@@ -222,7 +222,7 @@ bool behind_every_surface(const TileBounds& b, const Vec3d& light) {
   return bound < -kMargin * scale;
 }
 
-// Whether the light can change a pixel of the tile at all (SPEC section 2): its range
+// Whether the light can change a pixel of the tile at all (docs/model.md): its range
 // reaches the tile's bounding box and it lies in front of at least one surface.
 bool may_reach(const TileBounds& b, const Light& light) {
   const Vec3d position{light.position[0], light.position[1], light.position[2]};

@@ -1,4 +1,4 @@
-// Tiled light culling (issue: skip what the scene does not need). The image is cut
+// Tiled light culling (docs/skipping.md). The image is cut
 // into square tiles; each tile gets the list of lights that can change one of its
 // pixels. Exact culling drops a light from a tile when its range cannot reach the
 // tile's bounding box or when it lies behind every surface of the tile; with a

@@ -1,4 +1,4 @@
-// G-buffer OpenEXR files (SPEC section 4), read and written through OpenImageIO.
+// G-buffer OpenEXR files (docs/formats.md), read and written through OpenImageIO.
 
 #include <OpenImageIO/imageio.h>
 
@@ -113,7 +113,7 @@ int32_t material_from_float(float value) {
 
 GBuffer load_gbuffer(const std::string& path, const Limits& limits) {
   auto input =
-      detail::open_image(path, limits, "openexr");  // SPEC section 4: G-buffers are OpenEXR
+      detail::open_image(path, limits, "openexr");  // docs/formats.md: G-buffers are OpenEXR
   const std::vector<OIIO::ImageSpec> specs = detail::subimage_specs(*input);
   const Triple position = find_triple(specs, path, "position", "P", "Position");
   const Triple normal = find_triple(specs, path, "normal", "N", "Normal");

@@ -1,4 +1,4 @@
-// Shaded images (SPEC section 4): float EXR, or 8-bit sRGB PNG/JPEG, through OpenImageIO.
+// Shaded images (docs/formats.md): float EXR, or 8-bit sRGB PNG/JPEG, through OpenImageIO.
 
 #include <OpenImageIO/imageio.h>
 

@@ -1,4 +1,4 @@
-// Scene JSON (SPEC section 4), read and written with nlohmann-json.
+// Scene JSON (docs/formats.md), read and written with nlohmann-json.
 
 #include <algorithm>
 #include <array>
@@ -221,7 +221,7 @@ void save_scene(const Scene& scene, const std::string& path) {
   // NaN cannot be written as JSON, and an invalid scene would not load back.
   validate_scene(scene, path);
 
-  // ordered_json keeps the keys in the order of SPEC section 4.
+  // ordered_json keeps the keys in the order of docs/formats.md.
   nlohmann::ordered_json root;
   root["observer"] = to_json(scene.observer);
   root["background"] = to_json(scene.background);

@@ -1,4 +1,4 @@
-// Phong shading of a G-buffer (SPEC section 2), WIDTH pixels per work-item.
+// Phong shading of a G-buffer (docs/model.md), WIDTH pixels per work-item.
 //
 // PoCL does not vectorize a per-pixel kernel with a light loop inside, so each
 // work-item shades a vector of WIDTH pixels explicitly; positions and normals arrive
@@ -687,7 +687,7 @@ __kernel void shade(__global const float* restrict position_x,
         }
 #endif
 
-        // A ranged light's falloff w^2 (SPEC section 2) scales both terms; unranged lights,
+        // A ranged light's falloff w^2 (docs/model.md) scales both terms; unranged lights,
         // the common case, skip the multiplications.
         const real range = light[6];
         if (range > 0) {

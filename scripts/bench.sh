@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds (Release) if needed, runs the ratio table and the Google Benchmark sweep,
+# Builds (Release) if needed, runs the whole-shade table against Halide and the Google Benchmark sweep,
 # writes their JSON under bench/results/ and draws bench/results/time_vs_error.png.
 # Extra arguments go to the sweep, e.g. --benchmark_filter=fast.
 set -euo pipefail

@@ -34,7 +34,7 @@ target_compile_definitions(phongcl_tests PRIVATE
 target_link_libraries(phongcl_tests PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp)
 gtest_discover_tests(phongcl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
-# The installed package works for a consumer that knows only SPEC section 6.
+# The installed package works for a consumer that knows only docs/api.md.
 add_test(NAME install.consumer_builds_and_runs
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
@@ -62,6 +62,20 @@ add_dependencies(phongcl_stress_without_fp64 phongcl_no_fp64_shim)
 add_test(NAME stress.without_fp64 COMMAND phongcl_stress_without_fp64)
 set_tests_properties(stress.without_fp64 PROPERTIES
   ENVIRONMENT "LD_PRELOAD=$<TARGET_FILE:phongcl_no_fp64_shim>" TIMEOUT 300)
+
+# The examples of docs/api.md: each is compiled, run, and must appear in the page verbatim.
+foreach(example quickstart relight)
+  add_executable(docs_example_${example} ${PROJECT_SOURCE_DIR}/docs/examples/${example}.cpp)
+  target_compile_options(docs_example_${example} PRIVATE ${PHONGCL_WARNINGS})
+  target_link_libraries(docs_example_${example} PRIVATE phongcl)
+  add_test(NAME docs.example_${example}
+    COMMAND ${CMAKE_COMMAND} -DEXAMPLE=$<TARGET_FILE:docs_example_${example}>
+            -DSOURCE=${PROJECT_SOURCE_DIR}/docs/examples/${example}.cpp
+            -DPAGE=${PROJECT_SOURCE_DIR}/docs/api.md -DTOOL=$<TARGET_FILE:phongcl_tool>
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/docs_example_${example}_run
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/docs_example.cmake)
+  set_tests_properties(docs.example_${example} PROPERTIES TIMEOUT 120)
+endforeach()
 
 # Every kernel variant on a tiny input, for scripts/oclgrind.sh (Oclgrind's checks).
 add_executable(phongcl_variants shade_variants.cpp)

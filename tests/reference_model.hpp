@@ -1,4 +1,4 @@
-// The textbook Phong model of SPEC section 2 in double precision on the CPU: the
+// The textbook Phong model of docs/model.md in double precision on the CPU: the
 // independent truth that the tests hold every device mode against. Written for
 // clarity, not speed.
 #pragma once

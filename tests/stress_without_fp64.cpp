@@ -40,7 +40,7 @@ TEST_P(WithoutFp64Stress, PreciseAndFastKeepTheirBoundsAgainstTheDoubleModel) {
   const Image truth = reference_shade(c.gbuffer, c.scene);
   for (Mode mode : {Mode::precise, Mode::fast}) {
     const ErrorStats error = compare_images(context().shade(c.gbuffer, c.scene, mode), truth);
-    // The row of the README's table without fp64.
+    // The row of docs/model.md's stress table without fp64.
     std::printf("without fp64 | %s | %s | %s | %.3g | %.3g | %s\n", c.family.c_str(),
                 c.name.c_str(), to_string(mode), error.max_relative, error.mean_relative,
                 c.bounded ? "bounded" : "reported");

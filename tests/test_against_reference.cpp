@@ -1,5 +1,5 @@
 // Every mode against the C++ double-precision model on random G-buffers and scenes
-// with several materials (SPEC section 3 bounds).
+// with several materials (docs/model.md, accuracy bounds).
 #include "reference_model.hpp"
 #include "test_helpers.hpp"
 

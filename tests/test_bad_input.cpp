@@ -1,4 +1,4 @@
-// Hardening (issue #7): every bad input to the tool ends in exit code 1 and one line on
+// Hardening (docs/hardening.md): every bad input to the tool ends in exit code 1 and one line on
 // stderr that names the file and the problem, creates no file and leaves every input as it
 // was; the same limits and checks hold in the library.
 #include <OpenImageIO/imageio.h>

@@ -1,4 +1,4 @@
-// Configurations whose answer is known in closed form (SPEC section 2).
+// Configurations whose answer is known in closed form (docs/model.md).
 #include <cmath>
 
 #include "reference_model.hpp"

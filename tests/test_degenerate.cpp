@@ -1,4 +1,4 @@
-// The degenerate cases of SPEC section 2: defined results, never NaN.
+// The degenerate cases of docs/model.md: defined results, never NaN.
 #include <cmath>
 #include <limits>
 

@@ -1,4 +1,4 @@
-// Device problems (issue #7): no OpenCL platform, a failing kernel build, and a device
+// Device problems (docs/hardening.md): no OpenCL platform, a failing kernel build, and a device
 // without double precision.
 #include <unistd.h>
 

@@ -1,5 +1,5 @@
 // Small helpers shared by the tests: a one-pixel G-buffer, one shared Context, and the
-// per-mode error bounds of SPEC section 3.
+// per-mode error bounds of docs/model.md, accuracy.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -17,7 +17,7 @@ inline Context& shared_context() {
 
 inline const Mode kAllModes[] = {Mode::reference, Mode::precise, Mode::fast};
 
-// SPEC section 3, with the reference rounded once to float.
+// docs/model.md, accuracy, with the reference rounded once to float.
 inline double relative_bound(Mode mode) {
   switch (mode) {
     case Mode::reference:

@@ -1,4 +1,4 @@
-// Files: scene JSON, G-buffer EXR, output images (SPEC section 4), and the value types.
+// Files: scene JSON, G-buffer EXR, output images (docs/formats.md), and the value types.
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
@@ -441,7 +441,7 @@ TEST_F(IoTest, GBufferRoundTrip) {
     expect_same_gbuffer(phongcl::load_gbuffer(path("g.exr")), g);
     EXPECT_EQ(entries(), (std::vector<std::string>{"g.exr"}));
   }
-  // The file has the channel names of SPEC section 4, as float.
+  // The file has the channel names of docs/formats.md, as float.
   auto in = OIIO::ImageInput::open(path("g.exr"));
   ASSERT_TRUE(in);
   std::vector<std::string> names = in->spec().channelnames;

@@ -1,4 +1,4 @@
-// Soak (issue #7): 1,000 shades in one Context leave resident memory, open file descriptors,
+// Soak (docs/hardening.md): 1,000 shades in one Context leave resident memory, open file descriptors,
 // threads and live OpenCL objects where they were after a warm-up.
 #include <dirent.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-// The accuracy bounds of SPEC section 3 on adversarial inputs (phongcl::stress_cases),
+// The accuracy bounds of docs/model.md, accuracy on adversarial inputs (phongcl::stress_cases),
 // and the device reference held against the independent C++ model on the same inputs.
 #include <cctype>
 #include <filesystem>

@@ -1,4 +1,4 @@
-// The phongcl command-line tool (SPEC section 5): demo, render, bench, info.
+// The phongcl command-line tool (docs/cli.md): demo, render, bench, info.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cctype>
@@ -28,7 +28,7 @@ void check_output_is_not_input(const std::string& out, const std::vector<std::st
   }
 }
 
-// Resource limits on the input files (README, Hardening); the defaults are the library's.
+// Resource limits on the input files (docs/hardening.md); the defaults are the library's.
 void add_limit_options(CLI::App* command, phongcl::Limits& limits) {
   command->add_option("--max-pixels", limits.max_pixels, "refuse larger G-buffers (pixels)");
   command->add_option("--max-width", limits.max_width, "refuse wider G-buffers (pixels)");
@@ -197,7 +197,7 @@ void run_bench(phongcl::Context& context, const BenchInput& input, phongcl::Mode
   }
 }
 
-// Prints the stress table (issue: accuracy on adversarial inputs); false if a bounded
+// Prints the stress table (docs/model.md: accuracy on adversarial inputs); false if a bounded
 // row exceeds its mode's bound or produced a non-finite value.
 bool print_stress(phongcl::Context& context, bool json) {
   const std::vector<phongcl::StressResult> results =

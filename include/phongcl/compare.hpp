@@ -6,7 +6,7 @@
 
 namespace phongcl {
 
-// Error of an image against a reference image by the measure of SPEC section 3:
+// Error of an image against a reference image by the measure of docs/model.md, accuracy:
 // relative error = |out - ref| / max(|ref|, 1e-6 * max(ref over the image)), taken over
 // every channel the two images share (the floor uses the largest value of those).
 struct ErrorStats {

@@ -10,7 +10,7 @@ namespace phongcl {
 
 // Indices (as in list_devices()) of every device on the platform of device `device_index`.
 // With PoCL's remote driver (PoCL 4 and later) the devices of other machines are on that
-// platform too (README).
+// platform too (docs/api.md).
 std::vector<int> platform_device_indices(int device_index);
 
 // "all": every device on the platform of the default device; else a comma-separated list

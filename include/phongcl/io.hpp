@@ -5,7 +5,7 @@
 
 namespace phongcl {
 
-// Scene JSON (SPEC section 4). Unknown keys, wrong types, wrong vector lengths and
+// Scene JSON (docs/formats.md). Unknown keys, wrong types, wrong vector lengths and
 // values outside the model's domain are errors naming the file and the key, and so are
 // inputs beyond `limits`.
 Scene load_scene(const std::string& path, const Limits& limits = {});
@@ -13,7 +13,7 @@ Scene parse_scene(const std::string& json_text, const std::string& where = "scen
                   const Limits& limits = {});
 void save_scene(const Scene& scene, const std::string& path);
 
-// G-buffer EXR (SPEC section 4): positions P.X/P.Y/P.Z, normals N.X/N.Y/N.Z, optional
+// G-buffer EXR (docs/formats.md): positions P.X/P.Y/P.Z, normals N.X/N.Y/N.Z, optional
 // "material"; also x/y/z and r/g/b suffixes (any case) and Blender's multilayer
 // "<layer>.Position.X" / "<layer>.Normal.X" (first layer found). A G-buffer beyond `limits`
 // is refused from its header, before any pixel is read.

@@ -8,7 +8,7 @@
 
 namespace phongcl {
 
-// Adversarial inputs for the accuracy bounds of SPEC section 3: extreme scales, normal
+// Adversarial inputs for the accuracy bounds of docs/model.md, accuracy: extreme scales, normal
 // lengths, degenerate geometry, shininess, grazing lights, many lights, extreme
 // intensities, large offsets and background encodings.
 struct StressCase {
@@ -34,7 +34,7 @@ struct StressResult {
 // Shades every case in each mode and measures it against `reference`.
 std::vector<StressResult> run_stress(Context& context, const std::vector<Mode>& modes);
 
-// SPEC section 3: 1e-5 for precise, 1e-3 for fast, 0 for reference.
+// docs/model.md, accuracy: 1e-5 for precise, 1e-3 for fast, 0 for reference.
 double mode_error_bound(Mode mode);
 
 }  // namespace phongcl

@@ -11,7 +11,7 @@ namespace phongcl {
 using Vec3 = std::array<float, 3>;
 using Rgb = std::array<float, 3>;
 
-// Accuracy modes (SPEC section 3). `reference` evaluates in double precision on the
+// Accuracy modes (docs/model.md, accuracy). `reference` evaluates in double precision on the
 // device and needs cl_khr_fp64; `precise` keeps max relative error <= 1e-5 against it;
 // `fast` keeps it <= 1e-3.
 enum class Mode { reference, precise, fast };
@@ -98,7 +98,7 @@ struct ShadeStats {
   double seconds_read_back = 0;       // the image back to the host
 };
 
-// Tiled light culling (README, "Skipping work"): `automatic` culls where a cheap estimate
+// Tiled light culling (docs/skipping.md): `automatic` culls where a cheap estimate
 // says it saves more kernel time than it costs on the host (always for lights with a
 // range or a tolerance), `always` and `never` force it either way. The image is the same
 // within float rounding whichever is chosen.
@@ -110,18 +110,18 @@ struct ShadeOptions {
   // Also output "lightcount": the number of lights shaded in each pixel's tile.
   bool light_count_aov = false;
   // > 0: also skip work whose omission provably changes no pixel by more than this
-  // relative amount (README, "Skipping work"); 0: only skips that change nothing.
+  // relative amount (docs/skipping.md); 0: only skips that change nothing.
   double tolerance = 0;
   Culling culling = Culling::automatic;
   ShadeStats* stats = nullptr;  // filled in when not null
   // On CPU devices, when rows need no padding (width a multiple of 16 pixels, 8 in reference
   // mode), the kernel reads the G-buffer and writes the image in host memory directly
-  // (CL_MEM_USE_HOST_PTR) instead of through copies (README, "Zero-copy"). The output is the
+  // (CL_MEM_USE_HOST_PTR) instead of through copies (docs/api.md, zero-copy). The output is the
   // same either way; false always copies.
   bool zero_copy = true;
 };
 
-// Checks a scene against SPEC section 2 (finite values, non-negative intensities and
+// Checks a scene against docs/model.md (finite values, non-negative intensities and
 // shininess, positive or zero range, at least one material) and throws Error naming the
 // first problem. `where` prefixes the message (usually the file name).
 void validate_scene(const Scene& scene, const std::string& where = "scene");

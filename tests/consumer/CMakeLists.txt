@@ -1,4 +1,4 @@
-# A program that uses phongcl the way SPEC section 6 says, against the installed tree.
+# A program that uses phongcl the way docs/api.md says, against the installed tree.
 cmake_minimum_required(VERSION 3.20)
 project(phongcl_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)

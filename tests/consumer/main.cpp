@@ -1,4 +1,4 @@
-// The SPEC section 6 snippet, as a user would write it. Run in a directory holding
+// The docs/api.md snippet, as a user would write it. Run in a directory holding
 // scene.json and gbuffer.exr; writes out.exr.
 #include <cstdio>
 #include <phongcl/phongcl.hpp>

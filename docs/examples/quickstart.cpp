@@ -1,0 +1,10 @@
+// Shade a G-buffer with a scene and save the image: the library's shortest use.
+#include <phongcl/phongcl.hpp>
+
+int main() {
+  phongcl::Context context;  // the first CPU device (or PHONGCL_DEVICE)
+  const phongcl::Scene scene = phongcl::load_scene("scene.json");
+  const phongcl::GBuffer gbuffer = phongcl::load_gbuffer("gbuffer.exr");
+  const phongcl::Image image = context.shade(gbuffer, scene);  // Mode::precise
+  phongcl::save_image(image, "out.exr");
+}
