@@ -60,7 +60,8 @@ add_custom_command(
   OUTPUT ${PHONGCL_EMBEDDED}
   COMMAND ${CMAKE_COMMAND} -DOUTPUT=${PHONGCL_EMBEDDED} "-DINPUTS=${PHONGCL_KERNELS}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
-  DEPENDS ${PHONGCL_KERNELS} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  DEPENDS ${PHONGCL_KERNELS} ${CMAKE_CURRENT_SOURCE_DIR}/kernels/layout.h
+          ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
   COMMENT "Embedding OpenCL kernels")
 
 add_library(phongcl SHARED
@@ -86,7 +87,7 @@ add_library(phongcl::phongcl ALIAS phongcl)
 target_include_directories(phongcl
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host)
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_compile_definitions(phongcl PRIVATE
   CL_HPP_ENABLE_EXCEPTIONS CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)

@@ -9,6 +9,7 @@
 
 #include "culling.hpp"
 #include "devices.hpp"
+#include "layout.h"
 #include "program_cache.hpp"
 #include "queue_pool.hpp"
 
@@ -19,12 +20,9 @@ extern const char* const phong_source;
 namespace phongcl {
 namespace {
 
-// Layouts shared with kernels/phong.cl (LIGHT_STRIDE, MATERIAL_STRIDE).
-constexpr std::size_t kLightStride = 8;
-constexpr std::size_t kMaterialStride = 12;
-// Lights per partial sum: keeps float accumulation error near sqrt(block) + sqrt(blocks)
-// roundings for 65,536 lights.
-constexpr int kLightBlock = 256;
+// The layouts shared with kernels/phong.cl (kernels/layout.h).
+constexpr std::size_t kLightStride = PHONGCL_LIGHT_STRIDE;
+constexpr std::size_t kMaterialStride = PHONGCL_MATERIAL_STRIDE;
 // Work-items (vectors of pixels) per work-group. Left to itself, PoCL 3.1 makes groups of
 // 4096 work-items: four for a 512 x 512 image, shared out unevenly between the CPU's
 // threads (sky costs nothing, the spheres' tiles much more). 64 gives 256 groups there
@@ -60,8 +58,7 @@ bool device_has_fast_lane_reductions(const DeviceInfo& device) {
 }
 
 std::string build_options(Mode mode, bool aov, const Scene& scene, const DeviceInfo& device) {
-  std::string options = "-cl-std=CL1.2 -DWIDTH=" + std::to_string(pixels_per_work_item(mode)) +
-                        " -DLIGHT_BLOCK=" + std::to_string(kLightBlock);
+  std::string options = "-cl-std=CL1.2 -DWIDTH=" + std::to_string(pixels_per_work_item(mode));
   if (device_has_fast_lane_reductions(device)) options += " -DLANE_REDUCTIONS";
   if (mode == Mode::precise && device.has_fp64) options += " -DRESCUE_IN_DOUBLE";
   if (mode == Mode::reference) options += " -DREAL_DOUBLE";

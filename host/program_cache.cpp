@@ -1,6 +1,8 @@
 #include "program_cache.hpp"
 
+#include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -10,22 +12,33 @@
 namespace phongcl {
 namespace {
 
+// Sources are the library's embedded kernels, so their address names them: no hash of a
+// 30 KB text on every shade.
 struct ProgramKey {
   cl_device_id device;
-  std::size_t source_hash;
+  const char* source;
   std::string options;
   bool operator<(const ProgramKey& other) const {
-    return std::tie(device, source_hash, options) <
-           std::tie(other.device, other.source_hash, other.options);
+    return std::tie(device, source, options) < std::tie(other.device, other.source, other.options);
   }
 };
+
+// Programs kept at most: build options depend on the scene (an integer shininess is one),
+// so a long-running process that sees many scenes would otherwise keep every build. The
+// least recently used goes first; a shade in flight holds its own reference.
+constexpr std::size_t kMaxPrograms = 64;
 
 std::mutex cache_mutex;
 // Both guarded by cache_mutex, and never destroyed: released from static destructors at
 // exit, OpenCL objects can outlive the implementation's own state (Oclgrind corrupts its
 // heap then); the operating system reclaims them with the process.
 auto& contexts = *new std::map<cl_device_id, cl::Context>;
-auto& programs = *new std::map<ProgramKey, cl::Program>;
+struct CachedProgram {
+  cl::Program program;
+  std::uint64_t last_use = 0;
+};
+auto& programs = *new std::map<ProgramKey, CachedProgram>;
+std::uint64_t uses = 0;
 std::atomic<std::size_t> builds{0};
 
 cl::Context context_locked(const cl::Device& device) {
@@ -51,9 +64,12 @@ cl::Program cached_program(const cl::Device& device, const char* source,
                            const std::string& options) {
   // Held during the build too: two threads asking for one program build it once.
   std::lock_guard<std::mutex> lock(cache_mutex);
-  ProgramKey key{device(), std::hash<std::string>{}(source), options};
+  ProgramKey key{device(), source, options};
   auto found = programs.find(key);
-  if (found != programs.end()) return found->second;
+  if (found != programs.end()) {
+    found->second.last_use = ++uses;
+    return found->second.program;
+  }
 
   cl::Program program;
   try {
@@ -69,7 +85,13 @@ cl::Program cached_program(const cl::Device& device, const char* source,
     rethrow_opencl(error, "building the OpenCL program");
   }
   ++builds;
-  programs.emplace(key, program);
+  if (programs.size() >= kMaxPrograms) {
+    auto oldest = std::min_element(
+        programs.begin(), programs.end(),
+        [](const auto& a, const auto& b) { return a.second.last_use < b.second.last_use; });
+    programs.erase(oldest);
+  }
+  programs.emplace(key, CachedProgram{program, ++uses});
   return program;
 }
 

@@ -6,11 +6,12 @@
 //
 // Build options, set by host/context.cpp:
 //   -DREAL_DOUBLE       evaluate in double precision (mode reference; cl_khr_fp64)
-//   -DWIDTH=n           pixels per work-item: 2, 4, 8 or 16
+//   -DWIDTH=n           pixels per work-item: 2, 4, 8 or 16 (default 16)
 //   -DFAST              cheaper approximations (mode fast); needs WIDTH=16
 //   -DINTEGER_SHININESS=n  with FAST: every material's shininess is the integer n
 //   -DWITH_AOV          also write the ambient, diffuse and specular parts
-//   -DLIGHT_BLOCK=n     lights summed per partial sum (bounds accumulation error)
+//   -DLIGHT_BLOCK=n     lights summed per partial sum (bounds accumulation error);
+//                       default PHONGCL_LIGHT_BLOCK (kernels/layout.h)
 //   -DNO_SPECULAR       every material has ks = 0: no lobe is evaluated at all
 //   -DLANE_REDUCTIONS   any/all through __builtin_reduce_or/and (PoCL)
 //   -DRESCUE_IN_DOUBLE  precise mode on a device with cl_khr_fp64: the lobe's rescue
@@ -19,6 +20,16 @@
 // Pixels are laid out in rows padded to whole vectors (row_vectors vectors a row), so a
 // vector never straddles two rows, and each tile of 2^tile_shift x 2^tile_shift pixels
 // has its own list of the lights that can reach it (host/culling.cpp).
+
+#include "layout.h"
+
+// Every option has a default, so the file also builds on its own (e.g. clang -x cl -I kernels).
+#ifndef WIDTH
+#define WIDTH 16
+#endif
+#ifndef LIGHT_BLOCK
+#define LIGHT_BLOCK PHONGCL_LIGHT_BLOCK
+#endif
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
@@ -71,9 +82,8 @@ static inline bool any_lane(maskv m) { return any(m); }
 static inline bool all_lanes(maskv m) { return all(m); }
 #endif
 
-// Layouts shared with host/context.cpp (kLightStride, kMaterialStride).
-#define LIGHT_STRIDE 8     // x y z, r g b, range, unused
-#define MATERIAL_STRIDE 12 // ka rgb, kd rgb, ks rgb, shininess, unused x2
+#define LIGHT_STRIDE PHONGCL_LIGHT_STRIDE
+#define MATERIAL_STRIDE PHONGCL_MATERIAL_STRIDE
 
 
 // 1/sqrt(x). PoCL 3.1 lowers rsqrt (and native_rsqrt) to a square root and a division,
