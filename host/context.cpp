@@ -9,6 +9,7 @@
 
 #include "culling.hpp"
 #include "devices.hpp"
+#include "kernel_arguments.hpp"
 #include "layout.h"
 #include "program_cache.hpp"
 #include "queue_pool.hpp"
@@ -325,23 +326,33 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
       job.out = cl::Buffer(context, CL_MEM_WRITE_ONLY, job.channel_count * plane_bytes);
     }
 
-    cl_uint arg = 0;
-    for (const cl::Buffer& plane : job.position) job.kernel.setArg(arg++, plane);
-    for (const cl::Buffer& plane : job.normal) job.kernel.setArg(arg++, plane);
-    job.kernel.setArg(arg++, job.material);
-    job.kernel.setArg(arg++, job.lights);
-    job.kernel.setArg(arg++, job.tile_light_offsets);
-    job.kernel.setArg(arg++, job.tile_lights);
-    job.kernel.setArg(arg++, static_cast<cl_int>(job.row_stride / job.vector_width));
-    job.kernel.setArg(arg++, cl_int{job.tiles.tiles_x});
-    job.kernel.setArg(arg++, cl_int{job.tiles.tile_shift});
-    job.kernel.setArg(arg++, job.materials);
-    job.kernel.setArg(arg++, job.ambient);
-    job.kernel.setArg(arg++, cl_int{packed.intensity_exponent});
-    for (float value : scene.observer) job.kernel.setArg(arg++, value);
-    for (float value : scene.background) job.kernel.setArg(arg++, value);
-    job.kernel.setArg(arg++, job.out);
-    job.kernel.setArg(arg++, static_cast<cl_int>(job.padded_count));
+    cl::Kernel& k = job.kernel;
+    const cl::Buffer* position = job.position;
+    const cl::Buffer* normal = job.normal;
+    k.setArg(kPositionX, position[0]);
+    k.setArg(kPositionY, position[1]);
+    k.setArg(kPositionZ, position[2]);
+    k.setArg(kNormalX, normal[0]);
+    k.setArg(kNormalY, normal[1]);
+    k.setArg(kNormalZ, normal[2]);
+    k.setArg(kMaterialIndex, job.material);
+    k.setArg(kLights, job.lights);
+    k.setArg(kTileLightOffsets, job.tile_light_offsets);
+    k.setArg(kTileLights, job.tile_lights);
+    k.setArg(kRowVectors, static_cast<cl_int>(job.row_stride / job.vector_width));
+    k.setArg(kTilesX, cl_int{job.tiles.tiles_x});
+    k.setArg(kTileShift, cl_int{job.tiles.tile_shift});
+    k.setArg(kMaterials, job.materials);
+    k.setArg(kAmbientIntensity, job.ambient);
+    k.setArg(kIntensityExponent, cl_int{packed.intensity_exponent});
+    k.setArg(kObserverX, scene.observer[0]);
+    k.setArg(kObserverY, scene.observer[1]);
+    k.setArg(kObserverZ, scene.observer[2]);
+    k.setArg(kBackgroundR, scene.background[0]);
+    k.setArg(kBackgroundG, scene.background[1]);
+    k.setArg(kBackgroundB, scene.background[2]);
+    k.setArg(kOut, job.out);
+    k.setArg(kPlaneStride, static_cast<cl_int>(job.padded_count));
   } catch (const cl::Error& error) {
     try {
       queue.finish();  // uploads read the caller's G-buffer: let none outlive this call

@@ -16,7 +16,8 @@ add_executable(phongcl_tests
   test_culling.cpp
   test_bad_input.cpp
   test_soak.cpp
-  test_device_faults.cpp)
+  test_device_faults.cpp
+  test_kernel_arguments.cpp)
 target_compile_options(phongcl_tests PRIVATE ${PHONGCL_WARNINGS})
 target_link_libraries(phongcl_tests PRIVATE phongcl GTest::gtest_main OpenImageIO::OpenImageIO)
 target_compile_definitions(phongcl_tests PRIVATE

@@ -1,0 +1,47 @@
+// The shading kernel's arguments by name, in the order of kernels/phong.cl's signature.
+// The host binds each by its name here, never by counting; the test
+// KernelArguments.MatchTheKernelsSignature builds the kernel with -cl-kernel-arg-info and
+// checks every name and position against the kernel itself.
+#pragma once
+
+#include <array>
+
+namespace phongcl {
+
+enum KernelArgument : unsigned {
+  kPositionX,
+  kPositionY,
+  kPositionZ,
+  kNormalX,
+  kNormalY,
+  kNormalZ,
+  kMaterialIndex,
+  kLights,
+  kTileLightOffsets,
+  kTileLights,
+  kRowVectors,
+  kTilesX,
+  kTileShift,
+  kMaterials,
+  kAmbientIntensity,
+  kIntensityExponent,
+  kObserverX,
+  kObserverY,
+  kObserverZ,
+  kBackgroundR,
+  kBackgroundG,
+  kBackgroundB,
+  kOut,
+  kPlaneStride,
+  kKernelArgumentCount
+};
+
+// The names kernels/phong.cl gives them, by KernelArgument.
+inline constexpr std::array<const char*, kKernelArgumentCount> kKernelArgumentNames = {
+    "position_x",         "position_y",     "position_z", "normal_x",           "normal_y",
+    "normal_z",           "material_index", "lights",     "tile_light_offsets", "tile_lights",
+    "row_vectors",        "tiles_x",        "tile_shift", "materials",          "ambient_intensity",
+    "intensity_exponent", "observer_x",     "observer_y", "observer_z",         "background_r",
+    "background_g",       "background_b",   "out",        "plane_stride"};
+
+}  // namespace phongcl
