@@ -477,6 +477,13 @@ void Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptio
   options.stats->seconds_read_back = seconds_since(read_start);
 }
 
+std::vector<double> Context::time_shade(const GBuffer& gbuffer, const Scene& scene, Mode mode,
+                                        int repeat) {
+  ShadeOptions options;
+  options.mode = mode;
+  return time_shade(gbuffer, scene, options, repeat);
+}
+
 std::vector<double> Context::time_shade(const GBuffer& gbuffer, const Scene& scene,
                                         const ShadeOptions& options, int repeat, Image* result) {
   QueuePool::Lease lease = impl_->queues->lend();

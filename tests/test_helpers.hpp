@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <phongcl/phongcl.hpp>
+#include <phongcl/stress.hpp>
 
 namespace phongcl::testing {
 
@@ -17,17 +18,10 @@ inline Context& shared_context() {
 
 inline const Mode kAllModes[] = {Mode::reference, Mode::precise, Mode::fast};
 
-// docs/model.md, accuracy, with the reference rounded once to float.
+// The bounds of docs/model.md (mode_error_bound), and for the reference its one
+// rounding to float.
 inline double relative_bound(Mode mode) {
-  switch (mode) {
-    case Mode::reference:
-      return 2e-7;
-    case Mode::precise:
-      return 1e-5;
-    case Mode::fast:
-      return 1e-3;
-  }
-  return 0;
+  return mode == Mode::reference ? 2e-7 : mode_error_bound(mode);
 }
 
 inline GBuffer one_pixel(Vec3 position, Vec3 normal, int32_t material = 0) {

@@ -48,6 +48,8 @@ class Context {
   // Uploads once, then runs the kernel `repeat` times and returns each run's time.
   std::vector<double> time_shade(const GBuffer& gbuffer, const Scene& scene,
                                  const ShadeOptions& options, int repeat, Image* result = nullptr);
+  std::vector<double> time_shade(const GBuffer& gbuffer, const Scene& scene, Mode mode,
+                                 int repeat);
 
  private:
   struct Impl;
