@@ -79,15 +79,8 @@ std::string build_options(Mode mode, bool aov, const Scene& scene, const DeviceI
 
 void validate_gbuffer_shape(const GBuffer& gbuffer) {
   if (gbuffer.width < 0 || gbuffer.height < 0) throw Error("gbuffer: negative size");
+  if (!gbuffer.planes_match_size()) throw Error("gbuffer: a plane's size is not width * height");
   const std::size_t count = gbuffer.pixel_count();
-  for (const std::vector<float>* plane :
-       {&gbuffer.position_x, &gbuffer.position_y, &gbuffer.position_z, &gbuffer.normal_x,
-        &gbuffer.normal_y, &gbuffer.normal_z}) {
-    if (plane->size() != count) throw Error("gbuffer: a plane's size is not width * height");
-  }
-  if (!gbuffer.material.empty() && gbuffer.material.size() != count) {
-    throw Error("gbuffer: the material plane's size is not width * height");
-  }
   // Every plane offset must fit the kernel's int arithmetic, AOV planes included.
   if (count > std::size_t(std::numeric_limits<int>::max()) / 16) {
     throw Error("gbuffer: " + std::to_string(count) + " pixels is more than one shade handles");

@@ -38,14 +38,7 @@ std::vector<int> split_rows(int width, int height, const std::vector<double>& sp
 }
 
 bool planes_have_frame_size(const GBuffer& gbuffer) {
-  if (gbuffer.width <= 0 || gbuffer.height <= 0) return false;
-  const std::size_t count = gbuffer.pixel_count();
-  for (const std::vector<float>* plane :
-       {&gbuffer.position_x, &gbuffer.position_y, &gbuffer.position_z, &gbuffer.normal_x,
-        &gbuffer.normal_y, &gbuffer.normal_z}) {
-    if (plane->size() != count) return false;
-  }
-  return gbuffer.material.empty() || gbuffer.material.size() == count;
+  return gbuffer.width > 0 && gbuffer.height > 0 && gbuffer.planes_match_size();
 }
 
 // Rows [first_row, first_row + rows) of `gbuffer` as a G-buffer of their own.

@@ -194,9 +194,7 @@ void save_gbuffer(const GBuffer& gbuffer, const std::string& path) {
   const std::vector<float>* planes[6] = {&gbuffer.position_x, &gbuffer.position_y,
                                          &gbuffer.position_z, &gbuffer.normal_x,
                                          &gbuffer.normal_y,   &gbuffer.normal_z};
-  bool consistent = gbuffer.material.empty() || gbuffer.material.size() == n;
-  for (const std::vector<float>* plane : planes) consistent = consistent && plane->size() == n;
-  if (!consistent) {
+  if (!gbuffer.planes_match_size()) {
     throw Error(path + ": cannot write a G-buffer whose planes are not " +
                 std::to_string(gbuffer.width) + " x " + std::to_string(gbuffer.height) + " long");
   }

@@ -80,6 +80,15 @@ GBuffer::GBuffer(int w, int h) : width(w), height(h) {
   normal_z.assign(n, 0.0f);
 }
 
+bool GBuffer::planes_match_size() const {
+  const std::size_t count = pixel_count();
+  for (const std::vector<float>* plane :
+       {&position_x, &position_y, &position_z, &normal_x, &normal_y, &normal_z}) {
+    if (plane->size() != count) return false;
+  }
+  return material.empty() || material.size() == count;
+}
+
 void GBuffer::set_pixel(std::size_t index, Vec3 position, Vec3 normal, int32_t material_index) {
   if (index >= pixel_count()) {
     throw Error("G-buffer pixel index " + std::to_string(index) + " is out of range (" +

@@ -56,6 +56,8 @@ struct GBuffer {
 
   std::size_t pixel_count() const { return std::size_t(width) * std::size_t(height); }
   void set_pixel(std::size_t index, Vec3 position, Vec3 normal, int32_t material_index = 0);
+  // Whether every plane holds width * height values (the material plane may be empty).
+  bool planes_match_size() const;
 };
 
 // A shaded image as planes of floats, one plane per named channel, each width*height
