@@ -61,8 +61,12 @@ target_compile_options(phongcl_stress_without_fp64 PRIVATE ${PHONGCL_WARNINGS})
 target_link_libraries(phongcl_stress_without_fp64 PRIVATE phongcl GTest::gtest_main)
 add_dependencies(phongcl_stress_without_fp64 phongcl_no_fp64_shim)
 add_test(NAME stress.without_fp64 COMMAND phongcl_stress_without_fp64)
+# Under ASan (scripts/sanitize.sh) a preloaded library comes before ASan's runtime, which
+# ASan refuses unless told the order is wanted.
 set_tests_properties(stress.without_fp64 PROPERTIES
-  ENVIRONMENT "LD_PRELOAD=$<TARGET_FILE:phongcl_no_fp64_shim>" TIMEOUT 300)
+  ENVIRONMENT "LD_PRELOAD=$<TARGET_FILE:phongcl_no_fp64_shim>"
+  ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::verify_asan_link_order=0"
+  TIMEOUT 300)
 
 # The examples of docs/api.md: each is compiled, run, and must appear in the page verbatim.
 foreach(example quickstart relight)
