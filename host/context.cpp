@@ -225,7 +225,9 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
   if (options.stats != nullptr) {
     options.stats->pairs_total = job.tiles.pairs_total;
     options.stats->pairs_evaluated = job.tiles.pairs_evaluated;
-    options.stats->tile_size = 1 << job.tiles.tile_shift;
+    // 0: not culled, the whole image one tile (see Culling).
+    options.stats->tile_size =
+        job.tiles.tiles_x * job.tiles.tiles_y > 1 ? 1 << job.tiles.tile_shift : 0;
     options.stats->seconds_cull =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - cull_start).count();
   }

@@ -59,10 +59,13 @@ double seconds_since(Clock::time_point start) {
 void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double seconds_save) {
   const double share =
       stats.pairs_total > 0 ? 100.0 * double(stats.pairs_evaluated) / double(stats.pairs_total) : 0;
-  std::fprintf(
-      stderr, "pixel-light pairs evaluated: %llu of %llu (%.3g%%), tiles of %dx%d pixels\n",
-      static_cast<unsigned long long>(stats.pairs_evaluated),
-      static_cast<unsigned long long>(stats.pairs_total), share, stats.tile_size, stats.tile_size);
+  const std::string tiles = stats.tile_size > 0
+                                ? "tiles of " + std::to_string(stats.tile_size) + "x" +
+                                      std::to_string(stats.tile_size) + " pixels"
+                                : "not culled (it would not pay)";
+  std::fprintf(stderr, "pixel-light pairs evaluated: %llu of %llu (%.3g%%), %s\n",
+               static_cast<unsigned long long>(stats.pairs_evaluated),
+               static_cast<unsigned long long>(stats.pairs_total), share, tiles.c_str());
   std::fprintf(stderr, "time:");
   if (seconds_load >= 0) std::fprintf(stderr, " load %.4f s,", seconds_load);
   std::fprintf(stderr, " cull %.4f s, build %.4f s, upload %.4f s, kernel %.4f s, read back %.4f s",
