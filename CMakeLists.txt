@@ -64,30 +64,36 @@ add_custom_command(
           ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
   COMMENT "Embedding OpenCL kernels")
 
+set(PHONGCL_PRIVATE_INCLUDES
+  ${CMAKE_CURRENT_SOURCE_DIR}/host/opencl ${CMAKE_CURRENT_SOURCE_DIR}/host/io
+  ${CMAKE_CURRENT_SOURCE_DIR}/host/shading ${CMAKE_CURRENT_SOURCE_DIR}/host/scenes
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 add_library(phongcl SHARED
-  host/error.cpp
-  host/types.cpp
-  host/devices.cpp
-  host/program_cache.cpp
-  host/context.cpp
-  host/queue_pool.cpp
-  host/async.cpp
-  host/device_group.cpp
-  host/sequence.cpp
-  host/scene_io.cpp
-  host/exr_check.cpp
-  host/gbuffer_io.cpp
-  host/image_io.cpp
-  host/scenes.cpp
-  host/compare.cpp
-  host/stress.cpp
-  host/culling.cpp
+  host/opencl/error.cpp
+  host/shading/types.cpp
+  host/opencl/devices.cpp
+  host/opencl/program_cache.cpp
+  host/shading/context.cpp
+  host/opencl/queue_pool.cpp
+  host/shading/async.cpp
+  host/shading/device_group.cpp
+  host/shading/sequence.cpp
+  host/io/scene_io.cpp
+  host/io/exr_check.cpp
+  host/io/gbuffer_io.cpp
+  host/io/image_io.cpp
+  host/scenes/scenes.cpp
+  host/shading/compare.cpp
+  host/scenes/stress.cpp
+  host/shading/culling.cpp
   ${PHONGCL_EMBEDDED})
 add_library(phongcl::phongcl ALIAS phongcl)
 target_include_directories(phongcl
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
+  # host/ by role: opencl/ (devices, programs, queues, errors), io/ (files), shading/ (a
+  # shade and what serves it), scenes/ (procedural scenes and the stress cases).
+  PRIVATE ${PHONGCL_PRIVATE_INCLUDES})
 target_compile_definitions(phongcl PRIVATE
   CL_HPP_ENABLE_EXCEPTIONS CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)

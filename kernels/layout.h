@@ -1,5 +1,5 @@
 // What the host and the kernel share: the layouts of the light and material buffers the
-// host packs (host/context.cpp) and kernels/phong.cl reads, and the light block length.
+// host packs (host/shading/context.cpp) and kernels/phong.cl reads, and the light block length.
 // Plain #defines, valid C++ and OpenCL C alike; cmake/embed_kernels.cmake puts this file in
 // place of phong.cl's #include, so the embedded source is one text.
 #ifndef PHONGCL_LAYOUT_H

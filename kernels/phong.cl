@@ -4,7 +4,7 @@
 // work-item shades a vector of WIDTH pixels explicitly; positions and normals arrive
 // as separate planes so that one vload fills a vector.
 //
-// Build options, set by host/context.cpp:
+// Build options, set by host/shading/context.cpp:
 //   -DREAL_DOUBLE       evaluate in double precision (mode reference; cl_khr_fp64)
 //   -DWIDTH=n           pixels per work-item: 2, 4, 8 or 16 (default 16)
 //   -DFAST              cheaper approximations (mode fast); needs WIDTH=16
@@ -19,7 +19,7 @@
 //
 // Pixels are laid out in rows padded to whole vectors (row_vectors vectors a row), so a
 // vector never straddles two rows, and each tile of 2^tile_shift x 2^tile_shift pixels
-// has its own list of the lights that can reach it (host/culling.cpp).
+// has its own list of the lights that can reach it (host/shading/culling.cpp).
 
 #include "layout.h"
 

@@ -23,22 +23,22 @@ model_tests='*ClosedForm*:*AgainstReference*:*Stress*:Culling*:*Degenerate*:Comp
 
 # name | file | original text | mutated text | test filter (default: model_tests)
 mutations=(
-  "ambient from the mean intensity|host/context.cpp|packed.ambient_intensity[c] += intensity;|packed.ambient_intensity[c] += intensity / double(scene.lights.size());|"
+  "ambient from the mean intensity|host/shading/context.cpp|packed.ambient_intensity[c] += intensity;|packed.ambient_intensity[c] += intensity / double(scene.lights.size());|"
   "mirror direction without its factor 2 (precise)|kernels/phong.cl|fma((realv)2 * cos_normal, n.x, -l.x)|fma((realv)1 * cos_normal, n.x, -l.x)|"
   "mirror direction without its factor 2 (fast)|kernels/phong.cl|fma((realv)2 * cos_normal, n_dot_v, -light_dot_v)|fma((realv)1 * cos_normal, n_dot_v, -light_dot_v)|"
   "pseudo-Lambertian lobe without the cos(theta_n) > 0 gate|kernels/phong.cl|select((realv)0, (realv)1, lit & lambertian_lobe)|select((realv)0, (realv)1, lambertian_lobe)|"
   "accurate cosine switched off (precise)|kernels/phong.cl|#define ACCURATE_COS_BELOW 5e-2f|#define ACCURATE_COS_BELOW 0.0f|"
   "range window (d/R)^2 instead of (d/R)^4|kernels/phong.cl|clamp((realv)1 - q2 * q2, (realv)0, (realv)1)|clamp((realv)1 - q2, (realv)0, (realv)1)|"
-  "culling margin of the wrong sign|host/culling.cpp|return bound < -kMargin * scale;|return bound < kMargin * scale;|"
-  "culling range test without its margin, halved|host/culling.cpp|light.range * (1 + kMargin)|light.range * 0.5|"
-  "tolerance bound times 10|host/culling.cpp|<= tolerance * b.ambient_low[c] * ambient_total[c]|<= 10 * tolerance * b.ambient_low[c] * ambient_total[c]|"
+  "culling margin of the wrong sign|host/shading/culling.cpp|return bound < -kMargin * scale;|return bound < kMargin * scale;|"
+  "culling range test without its margin, halved|host/shading/culling.cpp|light.range * (1 + kMargin)|light.range * 0.5|"
+  "tolerance bound times 10|host/shading/culling.cpp|<= tolerance * b.ambient_low[c] * ambient_total[c]|<= 10 * tolerance * b.ambient_low[c] * ambient_total[c]|"
   "lobe floor times 1000 (precise)|kernels/phong.cl|#define LOBE_FLOOR 0x1p-24f|#define LOBE_FLOOR 0x1p-14f|"
   "zero normals not background|kernels/phong.cl|(raw_normal.x != 0 \| raw_normal.y != 0 \| raw_normal.z != 0) &|(raw_normal.x == raw_normal.x) &|"
-  "rows not padded to whole vectors|host/context.cpp|(std::size_t(gbuffer.width) + job.vector_width - 1) / job.vector_width * job.vector_width|std::size_t(gbuffer.width)|"
+  "rows not padded to whole vectors|host/shading/context.cpp|(std::size_t(gbuffer.width) + job.vector_width - 1) / job.vector_width * job.vector_width|std::size_t(gbuffer.width)|"
   "light blocks not summed (only the last block counts)|kernels/phong.cl|diffuse_sum_r += block_diffuse_r;|diffuse_sum_r = block_diffuse_r;|"
-  "intensity scaling exponent off by one|host/context.cpp|std::ldexp(double(light.intensity[c]), -packed.intensity_exponent)|std::ldexp(double(light.intensity[c]), -packed.intensity_exponent - 1)|"
+  "intensity scaling exponent off by one|host/shading/context.cpp|std::ldexp(double(light.intensity[c]), -packed.intensity_exponent)|std::ldexp(double(light.intensity[c]), -packed.intensity_exponent - 1)|"
   "lobe rescue never taken (fp64 and float-float)|kernels/phong.cl|if (any_lane(needs_double)) {|if (false && any_lane(needs_double)) {|*Stress*:*ClosedForm*"
-  "error measure with a floor of 1e-3 instead of 1e-6|host/compare.cpp|const double floor = 1e-6 * largest;|const double floor = 1e-3 * largest;|"
+  "error measure with a floor of 1e-3 instead of 1e-6|host/shading/compare.cpp|const double floor = 1e-6 * largest;|const double floor = 1e-3 * largest;|"
 )
 
 selected=("$@")

@@ -28,7 +28,7 @@ add_library(phongcl_no_fp64_shim MODULE no_fp64_shim.cpp)
 target_compile_definitions(phongcl_no_fp64_shim PRIVATE CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(phongcl_no_fp64_shim PRIVATE OpenCL::Headers ${CMAKE_DL_LIBS})
 add_dependencies(phongcl_tests phongcl_no_fp64_shim)
-target_include_directories(phongcl_tests PRIVATE ${PROJECT_SOURCE_DIR}/host)
+target_include_directories(phongcl_tests PRIVATE ${PHONGCL_PRIVATE_INCLUDES})
 target_compile_definitions(phongcl_tests PRIVATE
   CL_HPP_ENABLE_EXCEPTIONS CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120 PHONGCL_NO_FP64_SHIM="$<TARGET_FILE:phongcl_no_fp64_shim>")

@@ -1,4 +1,4 @@
-// The host binds the shading kernel's arguments by name (host/kernel_arguments.hpp): this
+// The host binds the shading kernel's arguments by name (host/opencl/kernel_arguments.hpp): this
 // checks every name and position against the kernel as the device compiler sees it, in
 // every mode's build, so the two cannot drift apart.
 #include "devices.hpp"           // private: all_opencl_devices
