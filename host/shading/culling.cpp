@@ -120,7 +120,7 @@ struct LaneBounds {
 // estimates).
 std::vector<TileBounds> tile_bounds(const GBuffer& gbuffer, const TileLights& tiles,
                                     const std::vector<Material>& materials, int row_step = 1) {
-  std::vector<TileBounds> bounds(std::size_t(tiles.tiles_x) * std::size_t(tiles.tiles_y));
+  std::vector<TileBounds> bounds(tiles.tile_count());
   const bool per_pixel_materials = materials.size() > 1 && !gbuffer.material.empty();
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const int side = 1 << tiles.tile_shift;
@@ -128,10 +128,11 @@ std::vector<TileBounds> tile_bounds(const GBuffer& gbuffer, const TileLights& ti
   parallel_ranges(std::size_t(tiles.tiles_y), [&](std::size_t first_tile_row,
                                                   std::size_t end_tile_row) {
     std::vector<char> seen(materials.size(), 0);  // materials met in the current tile
+    std::vector<std::int32_t> tile_materials;     // ... in the order met
     for (int ty = int(first_tile_row); ty < int(end_tile_row); ++ty) {
       for (int tx = 0; tx < tiles.tiles_x; ++tx) {
         LaneBounds lanes;
-        std::vector<std::int32_t> tile_materials;
+        tile_materials.clear();
         const int x_end = std::min(gbuffer.width, (tx + 1) * side);
         const int y_end = std::min(gbuffer.height, (ty + 1) * side);
         for (int y = ty * side; y < y_end; y += row_step) {
@@ -192,7 +193,7 @@ std::vector<TileBounds> tile_bounds(const GBuffer& gbuffer, const TileLights& ti
             b.normal_high[c] = std::max(b.normal_high[c], double(lanes.normal_high[c][lane]));
           }
         }
-        if (!per_pixel_materials) tile_materials = {0};
+        if (!per_pixel_materials) tile_materials.push_back(0);
         bool first = true;
         for (std::int32_t index : tile_materials) {
           seen[std::size_t(index)] = 0;
@@ -324,18 +325,24 @@ constexpr double kUnlitPair = 0.2;
 // Rows of the image the estimate reads: one in this many.
 constexpr int kEstimateRowStep = 8;
 
+// The tiles of 2^shift x 2^shift pixels that cover the image (at least one), no lists yet.
+TileLights tile_grid(const GBuffer& gbuffer, int shift) {
+  TileLights grid;
+  grid.tile_shift = shift;
+  const int side = 1 << shift;
+  grid.tiles_x = std::max(1, (gbuffer.width + side - 1) / side);
+  grid.tiles_y = std::max(1, (gbuffer.height + side - 1) / side);
+  return grid;
+}
+
 // Whether exact culling of unranged lights (behind every surface of a tile) saves more
 // than it costs, judged from every kEstimateRowStep-th row of the image: the lights
 // behind every surface of each block of 128 x 128 pixels of those rows, weighed against
 // the cost of the whole pass. The estimate only decides; the culling itself stays exact.
 bool back_face_culling_pays(const GBuffer& gbuffer, const std::vector<Light>& lights,
                             const std::vector<Material>& materials, int tile_shift) {
-  TileLights sampled;
-  sampled.tile_shift = 7;
-  const int side = 1 << sampled.tile_shift;
-  sampled.tiles_x = (gbuffer.width + side - 1) / side;
-  sampled.tiles_y = (gbuffer.height + side - 1) / side;
-  const std::vector<TileBounds> blocks = tile_bounds(gbuffer, sampled, materials, kEstimateRowStep);
+  const std::vector<TileBounds> blocks =
+      tile_bounds(gbuffer, tile_grid(gbuffer, 7), materials, kEstimateRowStep);
   double culled_pairs = 0;
   for (const TileBounds& block : blocks) {
     for (const Light& light : lights) {
@@ -343,10 +350,9 @@ bool back_face_culling_pays(const GBuffer& gbuffer, const std::vector<Light>& li
     }
   }
   culled_pairs *= kEstimateRowStep;
-  const double pixels = double(gbuffer.pixel_count());
-  const double tiles = pixels / double(std::uint64_t(1) << (2 * tile_shift));
-  return culled_pairs * kUnlitPair >
-         pixels * kBoundsPerPixel + tiles * double(lights.size()) * kTestPerTileLight;
+  return culled_pairs * kUnlitPair > double(gbuffer.pixel_count()) * kBoundsPerPixel +
+                                         double(tile_grid(gbuffer, tile_shift).tile_count()) *
+                                             double(lights.size()) * kTestPerTileLight;
 }
 
 // The whole image as one tile holding every light: tile_shift 30 puts every pixel of the
@@ -373,26 +379,20 @@ TileLights one_tile(const GBuffer& gbuffer, std::size_t light_count, bool count_
 TileLights build_tile_lights(const GBuffer& gbuffer, const std::vector<Light>& lights,
                              const std::vector<Material>& materials, double tolerance,
                              Culling culling, bool count_pairs) {
-  TileLights tiles;
-  auto tile_count = [&](int shift) {
-    const std::uint64_t side = std::uint64_t(1) << shift;
-    return ((std::uint64_t(gbuffer.width) + side - 1) / side) *
-           ((std::uint64_t(gbuffer.height) + side - 1) / side);
-  };
-  while (tiles.tile_shift < 12 && tile_count(tiles.tile_shift) * lights.size() > kMaxListEntries) {
-    ++tiles.tile_shift;
+  int tile_shift = TileLights{}.tile_shift;  // larger only where the lists would grow too long
+  while (tile_shift < 12 &&
+         tile_grid(gbuffer, tile_shift).tile_count() * lights.size() > kMaxListEntries) {
+    ++tile_shift;
   }
   if (culling == Culling::automatic) {
     const bool ranged = std::any_of(lights.begin(), lights.end(),
                                     [](const Light& light) { return light.range > 0; });
-    const bool pays = ranged || tolerance > 0 ||
-                      back_face_culling_pays(gbuffer, lights, materials, tiles.tile_shift);
+    const bool pays =
+        ranged || tolerance > 0 || back_face_culling_pays(gbuffer, lights, materials, tile_shift);
     culling = pays ? Culling::always : Culling::never;
   }
   if (culling == Culling::never) return one_tile(gbuffer, lights.size(), count_pairs);
-  const int side = 1 << tiles.tile_shift;
-  tiles.tiles_x = std::max(1, (gbuffer.width + side - 1) / side);
-  tiles.tiles_y = std::max(1, (gbuffer.height + side - 1) / side);
+  TileLights tiles = tile_grid(gbuffer, tile_shift);
   const std::vector<TileBounds> bounds = tile_bounds(gbuffer, tiles, materials);
 
   std::array<double, 3> ambient_total{0, 0, 0};

@@ -22,6 +22,7 @@ struct TileLights {
   std::uint64_t pairs_evaluated = 0;  // pixels with geometry x lights of their tile
 
   int32_t tile_of(int x, int y) const { return (y >> tile_shift) * tiles_x + (x >> tile_shift); }
+  std::uint64_t tile_count() const { return std::uint64_t(tiles_x) * std::uint64_t(tiles_y); }
   int32_t count(int32_t tile) const { return offsets[tile + 1] - offsets[tile]; }
 };
 
