@@ -340,11 +340,18 @@ int main(int argc, char** argv) {
     command->add_option("--device", device, device_help);
   }
 
-  const std::vector<std::string> commands = {"demo", "render", "bench", "stress", "info"};
+  // The first word must name a command: say which exist (CLI11 would only say that the
+  // word was not expected).
+  const std::vector<CLI::App*> commands = app.get_subcommands({});
   if (argc >= 2 && argv[1][0] != '-' &&
-      std::find(commands.begin(), commands.end(), argv[1]) == commands.end()) {
-    std::cerr << "phongcl: unknown command '" << argv[1]
-              << "' (expected demo, render, bench, stress or info; see phongcl --help)\n";
+      std::none_of(commands.begin(), commands.end(),
+                   [&](const CLI::App* command) { return command->get_name() == argv[1]; })) {
+    std::string names;
+    for (std::size_t c = 0; c < commands.size(); ++c) {
+      names += (c == 0 ? "" : c + 1 == commands.size() ? " or " : ", ") + commands[c]->get_name();
+    }
+    std::cerr << "phongcl: unknown command '" << argv[1] << "' (expected " << names
+              << "; see phongcl --help)\n";
     return 1;
   }
   try {
