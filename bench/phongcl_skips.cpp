@@ -167,16 +167,9 @@ int main(int argc, char** argv) {
     ranged_options.light_range = 3;
     const phongcl::SceneAndGBuffer ranged = phongcl::make_synthetic(ranged_options);
     // Brute force like every row: a warm-up, then the median of `repeat` runs.
-    phongcl::Image brute = phongcl::bench::make_rgb_image(size, size);
-    phongcl::bench::shade_baseline_openmp_simd(ranged.gbuffer, ranged.scene, brute);
-    std::vector<double> brute_runs;
-    for (int run = 0; run < repeat; ++run) {
-      const auto start = std::chrono::steady_clock::now();
-      phongcl::bench::shade_baseline_openmp_simd(ranged.gbuffer, ranged.scene, brute);
-      brute_runs.push_back(
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    }
-    const double brute_seconds = phongcl::bench::median(brute_runs);
+    phongcl::Image brute;
+    const double brute_seconds = phongcl::bench::median(phongcl::bench::Runner().time(
+        phongcl::bench::Variant::baseline_openmp_simd, ranged, repeat, brute, /*warm_up=*/true));
     std::printf("%-44s %9s %9s %9.4f\n", "brute force (baseline_openmp_simd, median)", "", "",
                 brute_seconds);
     const phongcl::Image ranged_reference =
