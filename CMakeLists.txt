@@ -68,7 +68,10 @@ set(PHONGCL_PRIVATE_INCLUDES
   ${CMAKE_CURRENT_SOURCE_DIR}/host/opencl ${CMAKE_CURRENT_SOURCE_DIR}/host/io
   ${CMAKE_CURRENT_SOURCE_DIR}/host/shading ${CMAKE_CURRENT_SOURCE_DIR}/host/scenes
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
-add_library(phongcl SHARED
+# The library's objects are compiled once, with hidden visibility: libphongcl.so exports
+# only what include/phongcl marks PHONGCL_API. The tests and benchmarks that reach the
+# library's internals (host/) link the same objects as the static phongcl_internal.
+add_library(phongcl_objects OBJECT
   host/opencl/error.cpp
   host/shading/types.cpp
   host/opencl/devices.cpp
@@ -87,21 +90,34 @@ add_library(phongcl SHARED
   host/scenes/stress.cpp
   host/shading/culling.cpp
   ${PHONGCL_EMBEDDED})
+set_target_properties(phongcl_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+# host/ by role: opencl/ (devices, programs, queues, errors), io/ (files), shading/ (a
+# shade and what serves it), scenes/ (procedural scenes and the stress cases).
+target_include_directories(phongcl_objects
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${PHONGCL_PRIVATE_INCLUDES})
+set(PHONGCL_OPENCL_DEFINITIONS
+  CL_HPP_ENABLE_EXCEPTIONS CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
+  CL_TARGET_OPENCL_VERSION=120)
+target_compile_definitions(phongcl_objects PRIVATE ${PHONGCL_OPENCL_DEFINITIONS})
+target_compile_options(phongcl_objects PRIVATE ${PHONGCL_WARNINGS})
+set(PHONGCL_DEPENDENCIES OpenCL::OpenCL OpenCL::HeadersCpp OpenImageIO::OpenImageIO
+  nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(phongcl_objects PRIVATE ${PHONGCL_DEPENDENCIES})
+
+add_library(phongcl SHARED $<TARGET_OBJECTS:phongcl_objects>)
 add_library(phongcl::phongcl ALIAS phongcl)
 target_include_directories(phongcl
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  # host/ by role: opencl/ (devices, programs, queues, errors), io/ (files), shading/ (a
-  # shade and what serves it), scenes/ (procedural scenes and the stress cases).
-  PRIVATE ${PHONGCL_PRIVATE_INCLUDES})
-target_compile_definitions(phongcl PRIVATE
-  CL_HPP_ENABLE_EXCEPTIONS CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
-  CL_TARGET_OPENCL_VERSION=120)
-target_compile_options(phongcl PRIVATE ${PHONGCL_WARNINGS})
-target_link_libraries(phongcl
-  PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json
-          Threads::Threads)
-set_target_properties(phongcl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(phongcl PRIVATE ${PHONGCL_DEPENDENCIES})
+
+# Not installed: the same objects with every internal symbol, for tests and benchmarks.
+add_library(phongcl_internal STATIC $<TARGET_OBJECTS:phongcl_objects>)
+target_include_directories(phongcl_internal
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${PHONGCL_PRIVATE_INCLUDES})
+target_compile_definitions(phongcl_internal PUBLIC ${PHONGCL_OPENCL_DEFINITIONS})
+target_link_libraries(phongcl_internal PUBLIC ${PHONGCL_DEPENDENCIES})
 
 add_executable(phongcl_tool tools/phongcl.cpp)
 set_target_properties(phongcl_tool PROPERTIES OUTPUT_NAME phongcl)

@@ -140,10 +140,4 @@ std::vector<double> Runner::time(Variant variant, const SceneAndGBuffer& input, 
   return seconds;
 }
 
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const std::size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
 }  // namespace phongcl::bench

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <phongcl/phongcl.hpp>
+#include <phongcl/testing/measure.hpp>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,6 @@ class Runner {
   HalideShader halide_pow_{false}, halide_fast_pow_{true};
 };
 
-double median(std::vector<double> values);
+using phongcl::median;  // phongcl/testing/measure.hpp
 
 }  // namespace phongcl::bench

@@ -19,20 +19,18 @@ add_executable(phongcl_tests
   test_device_faults.cpp
   test_kernel_arguments.cpp)
 target_compile_options(phongcl_tests PRIVATE ${PHONGCL_WARNINGS})
-target_link_libraries(phongcl_tests PRIVATE phongcl GTest::gtest_main OpenImageIO::OpenImageIO)
+target_link_libraries(phongcl_tests PRIVATE phongcl_internal GTest::gtest_main)
 target_compile_definitions(phongcl_tests PRIVATE
   PHONGCL_TOOL_PATH="$<TARGET_FILE:phongcl_tool>")
-# The soak and device-fault tests reach private parts of the library (host/*.hpp), and
+# The soak and device-fault tests reach private parts of the library (host/*.hpp, hence
+# phongcl_internal), and
 # preload a shim that hides cl_khr_fp64 (a device without double precision).
 add_library(phongcl_no_fp64_shim MODULE no_fp64_shim.cpp)
 target_compile_definitions(phongcl_no_fp64_shim PRIVATE CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(phongcl_no_fp64_shim PRIVATE OpenCL::Headers ${CMAKE_DL_LIBS})
 add_dependencies(phongcl_tests phongcl_no_fp64_shim)
-target_include_directories(phongcl_tests PRIVATE ${PHONGCL_PRIVATE_INCLUDES})
 target_compile_definitions(phongcl_tests PRIVATE
-  CL_HPP_ENABLE_EXCEPTIONS CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
-  CL_TARGET_OPENCL_VERSION=120 PHONGCL_NO_FP64_SHIM="$<TARGET_FILE:phongcl_no_fp64_shim>")
-target_link_libraries(phongcl_tests PRIVATE OpenCL::OpenCL OpenCL::HeadersCpp)
+  PHONGCL_NO_FP64_SHIM="$<TARGET_FILE:phongcl_no_fp64_shim>")
 gtest_discover_tests(phongcl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # The installed package works for a consumer that knows only docs/api.md.
@@ -91,3 +89,6 @@ target_link_libraries(phongcl_variants PRIVATE phongcl)
 if(PHONGCL_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+add_test(NAME install.exports_only_the_api
+  COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:phongcl> -P ${CMAKE_CURRENT_SOURCE_DIR}/exports.cmake)

@@ -6,7 +6,7 @@
 
 #include <cctype>
 #include <phongcl/phongcl.hpp>
-#include <phongcl/stress.hpp>
+#include <phongcl/testing/stress.hpp>
 #include <string>
 #include <vector>
 

@@ -6,7 +6,7 @@
 
 #include <cstdio>
 #include <phongcl/phongcl.hpp>
-#include <phongcl/stress.hpp>
+#include <phongcl/testing/stress.hpp>
 
 #include "reference_model.hpp"
 #include "stress_checks.hpp"

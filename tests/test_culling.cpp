@@ -2,7 +2,7 @@
 // rounding, tolerance skips stay within their bound, and the statistics add up.
 #include <algorithm>
 #include <filesystem>
-#include <phongcl/stress.hpp>
+#include <phongcl/testing/stress.hpp>
 
 #include "reference_model.hpp"
 #include "test_helpers.hpp"

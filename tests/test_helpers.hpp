@@ -6,7 +6,8 @@
 
 #include <cmath>
 #include <phongcl/phongcl.hpp>
-#include <phongcl/stress.hpp>
+#include <phongcl/testing/measure.hpp>
+#include <phongcl/testing/stress.hpp>
 
 namespace phongcl::testing {
 

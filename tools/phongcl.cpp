@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <phongcl/phongcl.hpp>
+#include <phongcl/testing/measure.hpp>
+#include <phongcl/testing/stress.hpp>
 #include <string>
 #include <vector>
 
@@ -105,11 +107,6 @@ bool has_extension(const std::string& path, const std::string& extension) {
   return actual == extension;
 }
 
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const std::size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
 
 // "512x256" -> {512, 256}
 std::pair<int, int> parse_size(const std::string& text) {
@@ -158,9 +155,9 @@ void run_bench(phongcl::Context& context, const BenchInput& input, phongcl::Mode
 
   const double pixels = double(input.gbuffer.pixel_count());
   const double lights = double(input.scene.lights.size());
-  const double seconds_median = median(seconds);
+  const double seconds_median = phongcl::median(seconds);
   const double seconds_min = *std::min_element(seconds.begin(), seconds.end());
-  const double shade_median = median(shade_seconds);
+  const double shade_median = phongcl::median(shade_seconds);
   const double shade_min = *std::min_element(shade_seconds.begin(), shade_seconds.end());
   const double rate = seconds_median > 0 ? pixels * lights / seconds_median : 0;
   if (json) {

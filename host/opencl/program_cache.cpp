@@ -1,5 +1,8 @@
 #include "program_cache.hpp"
 
+#include <phongcl/context.hpp>
+#include <phongcl/testing/measure.hpp>
+
 #include <algorithm>
 #include <atomic>
 #include <cstdint>

@@ -1,7 +1,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <phongcl/stress.hpp>
+#include <phongcl/testing/stress.hpp>
 #include <random>
 
 namespace phongcl {

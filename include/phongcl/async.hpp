@@ -1,5 +1,7 @@
 #pragma once
 
+#include <phongcl/export.hpp>
+
 #include <future>
 #include <phongcl/context.hpp>
 #include <phongcl/device_group.hpp>
@@ -8,7 +10,7 @@
 namespace phongcl {
 
 // The result of a shade that runs in the background.
-class ShadeHandle {
+class PHONGCL_API ShadeHandle {
  public:
   ShadeHandle() = default;
   explicit ShadeHandle(std::future<Image> result) : result_(std::move(result)) {}
@@ -27,9 +29,9 @@ class ShadeHandle {
 // Start shading on a thread of their own and return at once. The handle owns the inputs
 // (move them in to save a copy); the context or group must outlive the handle. Several
 // shades may run at once on one Context: each gets its own command queue.
-ShadeHandle shade_async(Context& context, GBuffer gbuffer, Scene scene,
+PHONGCL_API ShadeHandle shade_async(Context& context, GBuffer gbuffer, Scene scene,
                         const ShadeOptions& options = {});
-ShadeHandle shade_async(DeviceGroup& devices, GBuffer gbuffer, Scene scene,
+PHONGCL_API ShadeHandle shade_async(DeviceGroup& devices, GBuffer gbuffer, Scene scene,
                         const ShadeOptions& options = {});
 
 }  // namespace phongcl

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <phongcl/export.hpp>
+
 #include <cstddef>
 #include <phongcl/types.hpp>
 #include <string>
@@ -19,9 +21,9 @@ struct ErrorStats {
   std::size_t non_finite = 0;  // values of `out` that are NaN or infinite where ref is finite
 };
 
-ErrorStats compare_images(const Image& out, const Image& reference);
+PHONGCL_API ErrorStats compare_images(const Image& out, const Image& reference);
 
 // One unit in the last place of x as a float (the gap to the next float away from zero).
-double float_ulp(double x);
+PHONGCL_API double float_ulp(double x);
 
 }  // namespace phongcl

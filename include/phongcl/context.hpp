@@ -1,5 +1,7 @@
 #pragma once
 
+#include <phongcl/export.hpp>
+
 #include <memory>
 #include <phongcl/types.hpp>
 #include <string>
@@ -19,12 +21,12 @@ struct DeviceInfo {
 
 // All OpenCL devices of all platforms, in a stable order. Throws Error (saying what to
 // install) when there is no OpenCL platform at all.
-std::vector<DeviceInfo> list_devices();
+PHONGCL_API std::vector<DeviceInfo> list_devices();
 
 // Owns one OpenCL context, device and command queue, and builds programs through a
 // process-wide cache (keyed by device, build options and source), so a second context
 // on the same device and a second shade build nothing.
-class Context {
+class PHONGCL_API Context {
  public:
   // The device named by PHONGCL_DEVICE if set, else the first CPU device, else device 0.
   Context();
@@ -57,8 +59,6 @@ class Context {
 };
 
 // Drops every cached program (all contexts).
-void clear_program_cache();
-// Number of program builds done by this process (cache misses), for tests.
-std::size_t program_build_count();
+PHONGCL_API void clear_program_cache();
 
 }  // namespace phongcl

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <phongcl/export.hpp>
+
 #include <memory>
 #include <phongcl/context.hpp>
 #include <phongcl/types.hpp>
@@ -11,17 +13,17 @@ namespace phongcl {
 // Indices (as in list_devices()) of every device on the platform of device `device_index`.
 // With PoCL's remote driver (PoCL 4 and later) the devices of other machines are on that
 // platform too (docs/api.md).
-std::vector<int> platform_device_indices(int device_index);
+PHONGCL_API std::vector<int> platform_device_indices(int device_index);
 
 // "all": every device on the platform of the default device; else a comma-separated list
 // of indices, e.g. "0,1" (an index may repeat: two contexts on one device).
-std::vector<int> parse_device_list(const std::string& text);
+PHONGCL_API std::vector<int> parse_device_list(const std::string& text);
 
 // Several devices shading one frame together: each frame is cut into bands of whole rows,
 // one per device, sized by the speed (pixels per second) each device showed on the
 // previous frames, shaded at the same time and put back together. Every pixel is shaded
 // independently of the others, so the image is bit-identical to one device's.
-class DeviceGroup {
+class PHONGCL_API DeviceGroup {
  public:
   DeviceGroup();  // the default device alone, as Context() picks it
   explicit DeviceGroup(const std::vector<int>& device_indices);

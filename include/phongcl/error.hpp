@@ -1,5 +1,7 @@
 #pragma once
 
+#include <phongcl/export.hpp>
+
 #include <stdexcept>
 #include <string>
 
@@ -7,7 +9,7 @@ namespace phongcl {
 
 // The one exception type of the library. `code()` is the OpenCL error code (0 when the
 // problem is with the input, not with OpenCL); a failed kernel build carries its log.
-class Error : public std::runtime_error {
+class PHONGCL_API Error : public std::runtime_error {
  public:
   explicit Error(const std::string& message, int opencl_code = 0, std::string build_log = {});
 
@@ -20,6 +22,6 @@ class Error : public std::runtime_error {
 };
 
 // "CL_OUT_OF_RESOURCES" for -5, "CL_UNKNOWN_ERROR(<code>)" for codes it does not know.
-std::string opencl_error_name(int opencl_code);
+PHONGCL_API std::string opencl_error_name(int opencl_code);
 
 }  // namespace phongcl

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <phongcl/export.hpp>
+
 #include <phongcl/types.hpp>
 #include <string>
 
@@ -8,18 +10,18 @@ namespace phongcl {
 // Scene JSON (docs/formats.md). Unknown keys, wrong types, wrong vector lengths and
 // values outside the model's domain are errors naming the file and the key, and so are
 // inputs beyond `limits`.
-Scene load_scene(const std::string& path, const Limits& limits = {});
-Scene parse_scene(const std::string& json_text, const std::string& where = "scene",
+PHONGCL_API Scene load_scene(const std::string& path, const Limits& limits = {});
+PHONGCL_API Scene parse_scene(const std::string& json_text, const std::string& where = "scene",
                   const Limits& limits = {});
-void save_scene(const Scene& scene, const std::string& path);
+PHONGCL_API void save_scene(const Scene& scene, const std::string& path);
 
 // G-buffer EXR (docs/formats.md): positions P.X/P.Y/P.Z, normals N.X/N.Y/N.Z, optional
 // "material"; also x/y/z and r/g/b suffixes (any case) and Blender's multilayer
 // "<layer>.Position.X" / "<layer>.Normal.X" (first layer found). A G-buffer beyond `limits`
 // is refused from its header, before any pixel is read.
-GBuffer load_gbuffer(const std::string& path, const Limits& limits = {});
+PHONGCL_API GBuffer load_gbuffer(const std::string& path, const Limits& limits = {});
 // Writes P.X P.Y P.Z N.X N.Y N.Z material as float channels.
-void save_gbuffer(const GBuffer& gbuffer, const std::string& path);
+PHONGCL_API void save_gbuffer(const GBuffer& gbuffer, const std::string& path);
 
 struct SaveOptions {
   float exposure = 0;  // stops, applied before clamping for 8-bit outputs
@@ -28,7 +30,7 @@ struct SaveOptions {
 // ".exr": linear float32, every channel of the image. ".png"/".jpg"/".jpeg": R, G, B
 // times 2^exposure, clamped to [0, 1], sRGB-encoded, 8 bits. The file is written under a
 // temporary name and renamed into place, so no half-written output is left.
-void save_image(const Image& image, const std::string& path, const SaveOptions& options = {});
-Image load_image(const std::string& path);  // EXR, for tests and comparisons
+PHONGCL_API void save_image(const Image& image, const std::string& path, const SaveOptions& options = {});
+PHONGCL_API Image load_image(const std::string& path);  // EXR, for tests and comparisons
 
 }  // namespace phongcl

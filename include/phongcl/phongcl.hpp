@@ -15,5 +15,4 @@
 #include <phongcl/io.hpp>
 #include <phongcl/scenes.hpp>
 #include <phongcl/sequence.hpp>
-#include <phongcl/stress.hpp>
 #include <phongcl/types.hpp>

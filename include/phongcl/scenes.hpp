@@ -1,5 +1,7 @@
 #pragma once
 
+#include <phongcl/export.hpp>
+
 #include <cstdint>
 #include <phongcl/types.hpp>
 
@@ -13,7 +15,7 @@ struct SceneAndGBuffer {
 // The textbook figure of the Phong model, built procedurally (no input files): a top row
 // of spheres shaded ambient only, diffuse only, specular only and all three; a bottom
 // row with shininess 0, 1, 4, 16, 64 and 256, so the highlight visibly tightens.
-SceneAndGBuffer make_demo(int width = 1200, int height = 560);
+PHONGCL_API SceneAndGBuffer make_demo(int width = 1200, int height = 560);
 
 // Spheres on a ground plane seen by a perspective camera, lit by `light_count` point
 // lights placed pseudo-randomly from `seed` above the floor; one material.
@@ -26,6 +28,6 @@ struct SyntheticOptions {
   float floor_size = 20;  // the floor spans [-floor_size/2, floor_size/2]^2 at y = 0
   float light_range = 0;  // > 0: every light gets a range in [light_range/3, light_range]
 };
-SceneAndGBuffer make_synthetic(const SyntheticOptions& options);
+PHONGCL_API SceneAndGBuffer make_synthetic(const SyntheticOptions& options);
 
 }  // namespace phongcl

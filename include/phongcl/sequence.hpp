@@ -1,5 +1,7 @@
 #pragma once
 
+#include <phongcl/export.hpp>
+
 #include <functional>
 #include <phongcl/device_group.hpp>
 #include <phongcl/io.hpp>
@@ -12,11 +14,11 @@ namespace phongcl {
 // digits with leading zeros (printf's meaning); "%%" is a literal "%". A pattern without a
 // conversion is returned as it is. Throws Error for any other use of "%" or a second
 // conversion.
-std::string frame_path(const std::string& pattern, int frame);
-bool has_frame_number(const std::string& pattern);
+PHONGCL_API std::string frame_path(const std::string& pattern, int frame);
+PHONGCL_API bool has_frame_number(const std::string& pattern);
 
 // "1-16" -> {1, 16}; "7" -> {7, 7}. Throws Error for anything else or first > last.
-std::pair<int, int> parse_frame_range(const std::string& text);
+PHONGCL_API std::pair<int, int> parse_frame_range(const std::string& text);
 
 // A numbered sequence of frames shaded with one set of devices: the programs are built
 // once, and loading frame k+1 and writing frame k-1 run while frame k is shaded. Every
@@ -38,6 +40,6 @@ struct SequenceOptions {
   std::function<void(int frame, const Image& image, const ShadeStats& stats)> frame_written;
 };
 
-void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence);
+PHONGCL_API void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence);
 
 }  // namespace phongcl

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <phongcl/export.hpp>
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -16,9 +18,9 @@ using Rgb = std::array<float, 3>;
 // `fast` keeps it <= 1e-3.
 enum class Mode { reference, precise, fast };
 
-const char* to_string(Mode mode);
+PHONGCL_API const char* to_string(Mode mode);
 // Accepts "reference", "precise", "fast"; throws Error otherwise.
-Mode parse_mode(const std::string& name);
+PHONGCL_API Mode parse_mode(const std::string& name);
 
 struct Material {
   std::string name;
@@ -44,7 +46,7 @@ struct Scene {
 // A G-buffer as planes of floats (structure of arrays), row-major, top row first.
 // A pixel is background when any position or normal component is not finite, the
 // normal is zero, or its material index is negative.
-struct GBuffer {
+struct PHONGCL_API GBuffer {
   int width = 0;
   int height = 0;
   std::vector<float> position_x, position_y, position_z;
@@ -62,7 +64,7 @@ struct GBuffer {
 
 // A shaded image as planes of floats, one plane per named channel, each width*height
 // long: "R", "G", "B", and with AOVs also "ambient.R" ... "specular.B".
-struct Image {
+struct PHONGCL_API Image {
   int width = 0;
   int height = 0;
   std::vector<std::string> channels;
@@ -126,10 +128,10 @@ struct ShadeOptions {
 // Checks a scene against docs/model.md (finite values, non-negative intensities and
 // shininess, positive or zero range, at least one material) and throws Error naming the
 // first problem. `where` prefixes the message (usually the file name).
-void validate_scene(const Scene& scene, const std::string& where = "scene");
+PHONGCL_API void validate_scene(const Scene& scene, const std::string& where = "scene");
 
 // Throws Error naming the first pixel whose material index is >= material_count.
-void validate_material_indices(const GBuffer& gbuffer, std::size_t material_count,
+PHONGCL_API void validate_material_indices(const GBuffer& gbuffer, std::size_t material_count,
                                const std::string& where = "gbuffer");
 
 }  // namespace phongcl

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <phongcl/export.hpp>
+
 #include <phongcl/compare.hpp>
 #include <phongcl/context.hpp>
 #include <phongcl/types.hpp>
@@ -19,9 +21,9 @@ struct StressCase {
   bool bounded = true;  // false: reported, not held to the bound (shininess above 1000)
 };
 
-std::vector<StressCase> stress_cases();
+PHONGCL_API std::vector<StressCase> stress_cases();
 
-struct StressResult {
+struct PHONGCL_API StressResult {
   std::string family, name;
   Mode mode = Mode::precise;
   bool bounded = true;
@@ -32,9 +34,9 @@ struct StressResult {
 };
 
 // Shades every case in each mode and measures it against `reference`.
-std::vector<StressResult> run_stress(Context& context, const std::vector<Mode>& modes);
+PHONGCL_API std::vector<StressResult> run_stress(Context& context, const std::vector<Mode>& modes);
 
 // docs/model.md, accuracy: 1e-5 for precise, 1e-3 for fast, 0 for reference.
-double mode_error_bound(Mode mode);
+PHONGCL_API double mode_error_bound(Mode mode);
 
 }  // namespace phongcl

@@ -1,0 +1,23 @@
+# ctest install.exports_only_the_api: libphongcl.so exports the API of include/phongcl and
+# none of the library's internals (hidden visibility, PHONGCL_API).
+execute_process(COMMAND nm -DC --defined-only ${LIBRARY} OUTPUT_VARIABLE symbols RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "nm failed on ${LIBRARY}")
+endif()
+foreach(wanted "phongcl::Context::shade" "phongcl::load_gbuffer" "typeinfo for phongcl::Error"
+               "phongcl::DeviceGroup::DeviceGroup" "phongcl::program_build_count")
+  string(FIND "${symbols}" "${wanted}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "libphongcl.so does not export ${wanted}")
+  endif()
+endforeach()
+# Symbols whose own name is internal (std:: templates over other libraries' types are
+# libstdc++'s to export, not ours).
+foreach(internal "phongcl::build_tile_lights" "phongcl::cached_program" "phongcl::QueuePool"
+                 "nlohmann::" "OpenImageIO_v")
+  string(REGEX MATCH "[0-9a-f]+ [A-Za-z] ${internal}" found "${symbols}")
+  if(found)
+    message(FATAL_ERROR "libphongcl.so exports an internal symbol: ${found}")
+  endif()
+endforeach()
+message(STATUS "libphongcl.so exports the API only")
