@@ -184,14 +184,15 @@ TEST(Types, ValidateMaterialIndicesNamesFirstPixel) {
   g.set_pixel(0, {0, 0, 0}, {0, 0, 1}, -1);         // negative: background, not an error
   g.set_pixel(1 * 4 + 2, {0, 0, 0}, {0, 0, 1}, 7);  // (2, 1): the first bad one
   g.set_pixel(2 * 4 + 3, {0, 0, 0}, {0, 0, 1}, 9);
+  g.name = "g.exr";
   try {
-    phongcl::validate_material_indices(g, 3, "g.exr");
+    phongcl::validate_material_indices(g, 3);
     FAIL() << "no error";
   } catch (const phongcl::Error& e) {
     EXPECT_STREQ(e.what(),
                  "g.exr: pixel (2, 1) has material index 7 but the scene has 3 materials");
   }
-  EXPECT_NO_THROW(phongcl::validate_material_indices(g, 10, "g.exr"));
+  EXPECT_NO_THROW(phongcl::validate_material_indices(g, 10));
   EXPECT_NO_THROW(phongcl::validate_material_indices(phongcl::GBuffer(4, 3), 1));  // empty: all 0
 }
 

@@ -439,7 +439,6 @@ int main(int argc, char** argv) {
       const Clock::time_point load_start = Clock::now();
       const phongcl::Scene scene = phongcl::load_scene(scene_path, limits);
       const phongcl::GBuffer gbuffer = phongcl::load_gbuffer(gbuffer_path, limits);
-      phongcl::validate_material_indices(gbuffer, scene.materials.size(), gbuffer_path);
       const double seconds_load = seconds_since(load_start);
       const phongcl::Image image = devices.shade(gbuffer, scene, options);
       const Clock::time_point save_start = Clock::now();
@@ -470,8 +469,6 @@ int main(int argc, char** argv) {
         }
         input.scene = phongcl::load_scene(scene_path, limits);
         input.gbuffer = phongcl::load_gbuffer(gbuffer_path, limits);
-        phongcl::validate_material_indices(input.gbuffer, input.scene.materials.size(),
-                                           gbuffer_path);
         input.name = gbuffer_path;
       }
       phongcl::Context context = open_context(device);

@@ -138,6 +138,7 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits) {
   // Every part read has this size (checked below).
   detail::check_image_size(main_spec.width, main_spec.height, path, limits);
   GBuffer gbuffer;
+  gbuffer.name = path;
   gbuffer.width = main_spec.width;
   gbuffer.height = main_spec.height;
   std::vector<float> material;

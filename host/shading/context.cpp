@@ -58,8 +58,18 @@ bool device_has_fast_lane_reductions(const DeviceInfo& device) {
   return device.platform.find("Portable Computing Language") != std::string::npos;
 }
 
-std::string build_options(Mode mode, bool aov, const Scene& scene, const DeviceInfo& device) {
-  std::string options = "-cl-std=CL1.2 -DWIDTH=" + std::to_string(pixels_per_work_item(mode));
+// What the kernel is built for, chosen from device, mode and scene (kernels/phong.cl's
+// header lists the options and their defaults).
+struct KernelConfig {
+  int vector_width = 16;  // pixels per work-item: -DWIDTH
+  std::string build_options;
+};
+
+KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene, const DeviceInfo& device) {
+  KernelConfig config;
+  config.vector_width = pixels_per_work_item(mode);
+  std::string& options = config.build_options;
+  options = "-cl-std=CL1.2 -DWIDTH=" + std::to_string(config.vector_width);
   if (device_has_fast_lane_reductions(device)) options += " -DLANE_REDUCTIONS";
   if (mode == Mode::precise && device.has_fp64) options += " -DRESCUE_IN_DOUBLE";
   if (mode == Mode::reference) options += " -DREAL_DOUBLE";
@@ -74,7 +84,7 @@ std::string build_options(Mode mode, bool aov, const Scene& scene, const DeviceI
       options += " -DINTEGER_SHININESS=" + std::to_string(n);
   }
   if (aov) options += " -DWITH_AOV";
-  return options;
+  return config;
 }
 
 void validate_gbuffer_shape(const GBuffer& gbuffer) {
@@ -158,9 +168,18 @@ struct Context::Impl {
     cl::Kernel kernel;
   };
 
+  // A shade's host part, stage by stage: prepare() checks the inputs, lays out the job
+  // (row padding, zero-copy), packs the scene, culls lights per tile, builds (or finds)
+  // the program, uploads, allocates the output and binds the kernel's arguments.
   // `reuse`: an image whose memory the output may take over (see Context::shade).
   Job prepare(const cl::CommandQueue& queue, const GBuffer& gbuffer, const Scene& scene,
               const ShadeOptions& options, Image reuse = {});
+  void validate(const GBuffer& gbuffer, const Scene& scene, Mode mode) const;
+  Job lay_out(const GBuffer& gbuffer, const ShadeOptions& options) const;
+  void build(Job& job, const KernelConfig& config, ShadeStats* stats) const;
+  void upload(const cl::CommandQueue& queue, Job& job, const GBuffer& gbuffer,
+              const PackedScene& packed, Mode mode) const;
+  void bind_arguments(Job& job, const PackedScene& packed, const Scene& scene) const;
   cl::Event enqueue(const cl::CommandQueue& queue, const Job& job) const;
   // Moves the image out of `job` (once), with its pixels from the device.
   Image read_back(const cl::CommandQueue& queue, Job& job) const;
@@ -190,17 +209,18 @@ Image output_image(const GBuffer& gbuffer, bool aov, const TileLights* light_cou
 
 }  // namespace
 
-Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const GBuffer& gbuffer,
-                                          const Scene& scene, const ShadeOptions& options,
-                                          Image reuse) {
+void Context::Impl::validate(const GBuffer& gbuffer, const Scene& scene, Mode mode) const {
   validate_gbuffer_shape(gbuffer);
   validate_scene(scene);
   validate_material_indices(gbuffer, scene.materials.size());
-  if (options.mode == Mode::reference && !info.has_fp64) {
+  if (mode == Mode::reference && !info.has_fp64) {
     throw Error("mode reference needs double precision (cl_khr_fp64), which device " +
                 std::to_string(info.index) + " (" + info.name + ") does not have");
   }
+}
 
+Context::Impl::Job Context::Impl::lay_out(const GBuffer& gbuffer,
+                                          const ShadeOptions& options) const {
   Job job;
   job.vector_width = std::size_t(pixels_per_work_item(options.mode));
   job.pixel_count = gbuffer.pixel_count();
@@ -212,6 +232,128 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
   // Without padding, the host's planes are laid out as the kernel reads and writes them; on a
   // CPU device, buffers over them are the same memory (no copy at all on PoCL).
   job.zero_copy = options.zero_copy && info.is_cpu && job.row_stride == std::size_t(gbuffer.width);
+  return job;
+}
+
+void Context::Impl::build(Job& job, const KernelConfig& config, ShadeStats* stats) const {
+  const auto build_start = std::chrono::steady_clock::now();
+  cl::Program program = cached_program(device, kernels::phong_source, config.build_options);
+  if (stats != nullptr) {
+    stats->seconds_build =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
+  }
+  job.kernel = cl::Kernel(program, "shade");
+  job.work_group_size =
+      std::min(kWorkGroupSize, job.kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device));
+}
+
+// The G-buffer's planes (copied, or used in place where zero_copy), the tile lists and the
+// packed scene to the device, and the output buffer over job.image (allocated first).
+void Context::Impl::upload(const cl::CommandQueue& queue, Job& job, const GBuffer& gbuffer,
+                           const PackedScene& packed, Mode mode) const {
+  const std::size_t plane_bytes = job.padded_count * sizeof(float);
+  // Rows go to the device padded to whole vectors; padding pixels are background.
+  const std::array<cl::size_type, 3> origin{0, 0, 0};
+  const std::array<cl::size_type, 3> region{std::size_t(gbuffer.width) * sizeof(float),
+                                            std::size_t(gbuffer.height), 1};
+  auto upload_rows = [&](const cl::Buffer& buffer, const void* rows, auto padding) {
+    if (job.row_stride != std::size_t(gbuffer.width)) {
+      queue.enqueueFillBuffer(buffer, padding, 0, plane_bytes);
+    }
+    queue.enqueueWriteBufferRect(buffer, CL_FALSE, origin, origin, region,
+                                 job.row_stride * sizeof(float), 0,
+                                 std::size_t(gbuffer.width) * sizeof(float), 0, rows);
+  };
+  auto upload_plane = [&](const std::vector<float>& plane) {
+    if (job.zero_copy) {  // the kernel only reads it
+      return cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, plane_bytes,
+                        const_cast<float*>(plane.data()));
+    }
+    cl::Buffer buffer(context, CL_MEM_READ_ONLY, plane_bytes);
+    upload_rows(buffer, plane.data(), std::numeric_limits<float>::quiet_NaN());
+    return buffer;
+  };
+  auto copy_to_device = [&](const void* data, std::size_t bytes) {
+    return cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bytes,
+                      const_cast<void*>(data));
+  };
+  job.position[0] = upload_plane(gbuffer.position_x);
+  job.position[1] = upload_plane(gbuffer.position_y);
+  job.position[2] = upload_plane(gbuffer.position_z);
+  job.normal[0] = upload_plane(gbuffer.normal_x);
+  job.normal[1] = upload_plane(gbuffer.normal_y);
+  job.normal[2] = upload_plane(gbuffer.normal_z);
+
+  if (job.zero_copy && !gbuffer.material.empty()) {
+    job.material = cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, plane_bytes,
+                              const_cast<int32_t*>(gbuffer.material.data()));
+  } else {
+    job.material = cl::Buffer(context, CL_MEM_READ_ONLY, plane_bytes);  // int32 = float size
+    if (gbuffer.material.empty()) {
+      queue.enqueueFillBuffer(job.material, int32_t{0}, 0, plane_bytes);
+    } else {
+      upload_rows(job.material, gbuffer.material.data(), int32_t{-1});
+    }
+  }
+  job.tile_light_offsets =
+      copy_to_device(job.tiles.offsets.data(), job.tiles.offsets.size() * sizeof(int32_t));
+  // One unused entry keeps the buffer non-empty when every light is culled.
+  job.tiles.lights.push_back(0);
+  job.tile_lights =
+      copy_to_device(job.tiles.lights.data(), job.tiles.lights.size() * sizeof(int32_t));
+  job.tiles.lights.pop_back();
+
+  job.lights = copy_to_device(packed.lights.data(), packed.lights.size() * sizeof(float));
+  job.materials = copy_to_device(packed.materials.data(), packed.materials.size() * sizeof(float));
+  if (mode == Mode::reference) {  // the kernel's `real`
+    job.ambient = copy_to_device(packed.ambient_intensity, sizeof(packed.ambient_intensity));
+  } else {
+    float ambient[3];
+    for (int c = 0; c < 3; ++c) ambient[c] = static_cast<float>(packed.ambient_intensity[c]);
+    job.ambient = copy_to_device(ambient, sizeof(ambient));
+  }
+  if (job.zero_copy) {  // the colour and AOV planes come first in image.planes
+    job.out = cl::Buffer(context, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR,
+                         job.channel_count * plane_bytes, job.image.planes.data());
+  } else {
+    job.out = cl::Buffer(context, CL_MEM_WRITE_ONLY, job.channel_count * plane_bytes);
+  }
+}
+
+// Every argument by its name (kernel_arguments.hpp).
+void Context::Impl::bind_arguments(Job& job, const PackedScene& packed, const Scene& scene) const {
+  cl::Kernel& k = job.kernel;
+  k.setArg(kPositionX, job.position[0]);
+  k.setArg(kPositionY, job.position[1]);
+  k.setArg(kPositionZ, job.position[2]);
+  k.setArg(kNormalX, job.normal[0]);
+  k.setArg(kNormalY, job.normal[1]);
+  k.setArg(kNormalZ, job.normal[2]);
+  k.setArg(kMaterialIndex, job.material);
+  k.setArg(kLights, job.lights);
+  k.setArg(kTileLightOffsets, job.tile_light_offsets);
+  k.setArg(kTileLights, job.tile_lights);
+  k.setArg(kRowVectors, static_cast<cl_int>(job.row_stride / job.vector_width));
+  k.setArg(kTilesX, cl_int{job.tiles.tiles_x});
+  k.setArg(kTileShift, cl_int{job.tiles.tile_shift});
+  k.setArg(kMaterials, job.materials);
+  k.setArg(kAmbientIntensity, job.ambient);
+  k.setArg(kIntensityExponent, cl_int{packed.intensity_exponent});
+  k.setArg(kObserverX, scene.observer[0]);
+  k.setArg(kObserverY, scene.observer[1]);
+  k.setArg(kObserverZ, scene.observer[2]);
+  k.setArg(kBackgroundR, scene.background[0]);
+  k.setArg(kBackgroundG, scene.background[1]);
+  k.setArg(kBackgroundB, scene.background[2]);
+  k.setArg(kOut, job.out);
+  k.setArg(kPlaneStride, static_cast<cl_int>(job.padded_count));
+}
+
+Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const GBuffer& gbuffer,
+                                          const Scene& scene, const ShadeOptions& options,
+                                          Image reuse) {
+  validate(gbuffer, scene, options.mode);
+  Job job = lay_out(gbuffer, options);
   if (job.pixel_count == 0) {  // no tiles: the "lightcount" plane, if asked for, is empty
     job.image = output_image(gbuffer, options.aov, job.light_count_aov ? &job.tiles : nullptr,
                              std::move(reuse));
@@ -235,119 +377,11 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
   try {
     // The program first: if its build fails, no upload from the caller's memory is left
     // in flight behind the exception.
-    const auto build_start = std::chrono::steady_clock::now();
-    cl::Program program = cached_program(device, kernels::phong_source,
-                                         build_options(options.mode, options.aov, scene, info));
-    if (options.stats != nullptr) {
-      options.stats->seconds_build =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
-    }
-    job.kernel = cl::Kernel(program, "shade");
-    job.work_group_size =
-        std::min(kWorkGroupSize, job.kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device));
-
-    const std::size_t plane_bytes = job.padded_count * sizeof(float);
-    // Rows go to the device padded to whole vectors; padding pixels are background.
-    const std::array<cl::size_type, 3> origin{0, 0, 0};
-    const std::array<cl::size_type, 3> region{std::size_t(gbuffer.width) * sizeof(float),
-                                              std::size_t(gbuffer.height), 1};
-    auto upload_rows = [&](const cl::Buffer& buffer, const void* rows, auto padding) {
-      if (job.row_stride != std::size_t(gbuffer.width)) {
-        queue.enqueueFillBuffer(buffer, padding, 0, plane_bytes);
-      }
-      queue.enqueueWriteBufferRect(buffer, CL_FALSE, origin, origin, region,
-                                   job.row_stride * sizeof(float), 0,
-                                   std::size_t(gbuffer.width) * sizeof(float), 0, rows);
-    };
-    auto upload_plane = [&](const std::vector<float>& plane) {
-      if (job.zero_copy) {  // the kernel only reads it
-        return cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, plane_bytes,
-                          const_cast<float*>(plane.data()));
-      }
-      cl::Buffer buffer(context, CL_MEM_READ_ONLY, plane_bytes);
-      upload_rows(buffer, plane.data(), std::numeric_limits<float>::quiet_NaN());
-      return buffer;
-    };
-    job.position[0] = upload_plane(gbuffer.position_x);
-    job.position[1] = upload_plane(gbuffer.position_y);
-    job.position[2] = upload_plane(gbuffer.position_z);
-    job.normal[0] = upload_plane(gbuffer.normal_x);
-    job.normal[1] = upload_plane(gbuffer.normal_y);
-    job.normal[2] = upload_plane(gbuffer.normal_z);
-
-    if (job.zero_copy && !gbuffer.material.empty()) {
-      job.material = cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, plane_bytes,
-                                const_cast<int32_t*>(gbuffer.material.data()));
-    } else {
-      job.material = cl::Buffer(context, CL_MEM_READ_ONLY, plane_bytes);  // int32 = float size
-      if (gbuffer.material.empty()) {
-        queue.enqueueFillBuffer(job.material, int32_t{0}, 0, plane_bytes);
-      } else {
-        upload_rows(job.material, gbuffer.material.data(), int32_t{-1});
-      }
-    }
-    job.tile_light_offsets = cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
-                                        job.tiles.offsets.size() * sizeof(int32_t),
-                                        const_cast<int32_t*>(job.tiles.offsets.data()));
-    // One unused entry keeps the buffer non-empty when every light is culled.
-    job.tiles.lights.push_back(0);
-    job.tile_lights =
-        cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
-                   job.tiles.lights.size() * sizeof(int32_t), job.tiles.lights.data());
-    job.tiles.lights.pop_back();
-
-    job.lights =
-        cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
-                   packed.lights.size() * sizeof(float), const_cast<float*>(packed.lights.data()));
-    job.materials = cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
-                               packed.materials.size() * sizeof(float),
-                               const_cast<float*>(packed.materials.data()));
-    if (options.mode == Mode::reference) {
-      job.ambient = cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
-                               sizeof(packed.ambient_intensity),
-                               const_cast<double*>(packed.ambient_intensity));
-    } else {
-      float ambient[3];
-      for (int c = 0; c < 3; ++c) ambient[c] = static_cast<float>(packed.ambient_intensity[c]);
-      job.ambient =
-          cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(ambient), ambient);
-    }
+    build(job, configure_kernel(options.mode, options.aov, scene, info), options.stats);
     job.image = output_image(gbuffer, options.aov, job.light_count_aov ? &job.tiles : nullptr,
                              std::move(reuse));
-    if (job.zero_copy) {  // the colour and AOV planes come first in image.planes
-      job.out = cl::Buffer(context, CL_MEM_WRITE_ONLY | CL_MEM_USE_HOST_PTR,
-                           job.channel_count * plane_bytes, job.image.planes.data());
-    } else {
-      job.out = cl::Buffer(context, CL_MEM_WRITE_ONLY, job.channel_count * plane_bytes);
-    }
-
-    cl::Kernel& k = job.kernel;
-    const cl::Buffer* position = job.position;
-    const cl::Buffer* normal = job.normal;
-    k.setArg(kPositionX, position[0]);
-    k.setArg(kPositionY, position[1]);
-    k.setArg(kPositionZ, position[2]);
-    k.setArg(kNormalX, normal[0]);
-    k.setArg(kNormalY, normal[1]);
-    k.setArg(kNormalZ, normal[2]);
-    k.setArg(kMaterialIndex, job.material);
-    k.setArg(kLights, job.lights);
-    k.setArg(kTileLightOffsets, job.tile_light_offsets);
-    k.setArg(kTileLights, job.tile_lights);
-    k.setArg(kRowVectors, static_cast<cl_int>(job.row_stride / job.vector_width));
-    k.setArg(kTilesX, cl_int{job.tiles.tiles_x});
-    k.setArg(kTileShift, cl_int{job.tiles.tile_shift});
-    k.setArg(kMaterials, job.materials);
-    k.setArg(kAmbientIntensity, job.ambient);
-    k.setArg(kIntensityExponent, cl_int{packed.intensity_exponent});
-    k.setArg(kObserverX, scene.observer[0]);
-    k.setArg(kObserverY, scene.observer[1]);
-    k.setArg(kObserverZ, scene.observer[2]);
-    k.setArg(kBackgroundR, scene.background[0]);
-    k.setArg(kBackgroundG, scene.background[1]);
-    k.setArg(kBackgroundB, scene.background[2]);
-    k.setArg(kOut, job.out);
-    k.setArg(kPlaneStride, static_cast<cl_int>(job.padded_count));
+    upload(queue, job, gbuffer, packed, options.mode);
+    bind_arguments(job, packed, scene);
   } catch (const cl::Error& error) {
     try {
       queue.finish();  // uploads read the caller's G-buffer: let none outlive this call

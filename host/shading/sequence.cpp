@@ -69,8 +69,6 @@ class FrameLoader {
     if (!gbuffer_ || gbuffer_per_frame_) {
       gbuffer_ = std::make_shared<const GBuffer>(load_gbuffer(gbuffer_path, sequence_.limits));
     }
-    // As a single render does: the error names the G-buffer file.
-    validate_material_indices(*gbuffer_, scene_->materials.size(), gbuffer_path);
     return {gbuffer_, scene_};
   }
 

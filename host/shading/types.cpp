@@ -138,8 +138,7 @@ void validate_scene(const Scene& scene, const std::string& where) {
   }
 }
 
-void validate_material_indices(const GBuffer& gbuffer, std::size_t material_count,
-                               const std::string& where) {
+void validate_material_indices(const GBuffer& gbuffer, std::size_t material_count) {
   const std::size_t n = gbuffer.pixel_count();
   // An empty plane is material 0 everywhere: only a scene without materials rejects it.
   const bool implicit_zero = gbuffer.material.empty();
@@ -147,7 +146,7 @@ void validate_material_indices(const GBuffer& gbuffer, std::size_t material_coun
     const int32_t index = implicit_zero ? 0 : gbuffer.material[i];
     if (index < 0 || std::size_t(index) < material_count) continue;  // negative: background
     const std::size_t w = std::size_t(gbuffer.width);
-    throw Error(where + ": pixel (" + std::to_string(i % w) + ", " + std::to_string(i / w) +
+    throw Error(gbuffer.name + ": pixel (" + std::to_string(i % w) + ", " + std::to_string(i / w) +
                 ") has material index " + std::to_string(index) + " but the scene has " +
                 std::to_string(material_count) +
                 (material_count == 1 ? " material" : " materials"));

@@ -52,6 +52,7 @@ struct PHONGCL_API GBuffer {
   std::vector<float> position_x, position_y, position_z;
   std::vector<float> normal_x, normal_y, normal_z;
   std::vector<int32_t> material;  // empty: material 0 everywhere
+  std::string name = "gbuffer";   // what errors call it: load_gbuffer sets the file's path
 
   GBuffer() = default;
   GBuffer(int width, int height);  // all pixels background (NaN positions, zero normals)
@@ -130,8 +131,8 @@ struct ShadeOptions {
 // first problem. `where` prefixes the message (usually the file name).
 PHONGCL_API void validate_scene(const Scene& scene, const std::string& where = "scene");
 
-// Throws Error naming the first pixel whose material index is >= material_count.
-PHONGCL_API void validate_material_indices(const GBuffer& gbuffer, std::size_t material_count,
-                               const std::string& where = "gbuffer");
+// Throws Error naming the G-buffer (gbuffer.name) and the first pixel whose material
+// index is >= material_count. Every shade checks it.
+PHONGCL_API void validate_material_indices(const GBuffer& gbuffer, std::size_t material_count);
 
 }  // namespace phongcl
