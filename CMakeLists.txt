@@ -48,7 +48,10 @@ find_package(nlohmann_json 3 CONFIG REQUIRED)           # nlohmann-json3-dev
 find_package(CLI11 CONFIG REQUIRED)                     # libcli11-dev
 find_package(Threads REQUIRED)
 
-set(PHONGCL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+# Aggregates leave their later members to their default initializers (Light{position,
+# intensity}), which -Wextra's missing-field-initializers would flag.
+set(PHONGCL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+  -Wno-missing-field-initializers)
 if(PHONGCL_WERROR)
   list(APPEND PHONGCL_WARNINGS -Werror)
 endif()

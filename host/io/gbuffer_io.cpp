@@ -111,23 +111,53 @@ int32_t material_from_float(float value) {
 
 }  // namespace
 
-GBuffer load_gbuffer(const std::string& path, const Limits& limits) {
+GBuffer load_gbuffer(const std::string& path, const Limits& limits,
+                     const std::vector<std::string>& colour_passes) {
   auto input =
       detail::open_image(path, limits, "openexr");  // docs/formats.md: G-buffers are OpenEXR
   const std::vector<OIIO::ImageSpec> specs = detail::subimage_specs(*input);
   const Triple position = find_triple(specs, path, "position", "P", "Position");
   const Triple normal = find_triple(specs, path, "normal", "N", "Normal");
 
-  // Optional material: the first channel named "material" or "<layer>.material".
+  // Optional material: the first channel named "material" or "<layer>.material", else
+  // Blender's material pass index "<layer>.IndexMA.X" (or "IndexMA.X", "IndexMA").
   int material_subimage = -1, material_channel = -1;
-  for (int s = 0; s < int(specs.size()) && material_subimage < 0; ++s) {
-    const std::vector<std::string>& names = specs[std::size_t(s)].channelnames;
-    for (int c = 0; c < int(names.size()); ++c) {
-      if (lower(last_component(names[std::size_t(c)])) == "material") {
-        material_subimage = s;
-        material_channel = c;
-        break;
+  auto find_material = [&](auto matches) {
+    for (int s = 0; s < int(specs.size()) && material_subimage < 0; ++s) {
+      const std::vector<std::string>& names = specs[std::size_t(s)].channelnames;
+      for (int c = 0; c < int(names.size()); ++c) {
+        if (matches(lower(names[std::size_t(c)]))) {
+          material_subimage = s;
+          material_channel = c;
+          break;
+        }
       }
+    }
+  };
+  find_material([](const std::string& name) { return last_component(name) == "material"; });
+  find_material([](const std::string& name) {
+    const std::size_t dot = name.rfind('.');
+    const std::string base = dot == std::string::npos ? name : name.substr(0, dot);
+    const std::string suffix = dot == std::string::npos ? "x" : name.substr(dot + 1);
+    return last_component(base) == "indexma" && (suffix == "x" || dot == std::string::npos);
+  });
+
+  std::vector<Triple> passes;
+  for (const std::string& pass : colour_passes) {
+    try {
+      passes.push_back(find_triple(specs, path, "colour pass", pass, pass));
+    } catch (const Error&) {
+      bool partial = false;  // some of its channels: find_triple's message says which
+      for (const OIIO::ImageSpec& spec : specs) {
+        for (const std::string& name : spec.channelnames) {
+          const std::size_t dot = name.rfind('.');
+          partial = partial || (dot != std::string::npos &&
+                                lower(last_component(name.substr(0, dot))) == lower(pass));
+        }
+      }
+      if (partial) throw;
+      throw Error(path + ": no colour pass '" + pass + "' (channels " + pass + ".R/G/B or <layer>." +
+                  pass + ".R/G/B), which the scene's materials name");
     }
   }
 
@@ -150,6 +180,13 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits) {
     sources.push_back({normal.subimage, normal.channel[axis], nrm[axis]});
   }
   if (material_subimage >= 0) sources.push_back({material_subimage, material_channel, &material});
+  for (std::size_t k = 0; k < passes.size(); ++k) {
+    GBuffer::ColourPass& planes = gbuffer.colour_passes[colour_passes[k]];
+    std::vector<float>* rgb[3] = {&planes.r, &planes.g, &planes.b};
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      sources.push_back({passes[k].subimage, passes[k].channel[axis], rgb[axis]});
+    }
+  }
 
   // Read each run of adjacent needed channels at once: one read for the usual file, and never
   // the channels between (a file may have many), so memory stays within a few planes.
@@ -212,6 +249,12 @@ void save_gbuffer(const GBuffer& gbuffer, const std::string& path) {
     image.planes.resize(n * image.channels.size(), 0.0f);
   } else {
     for (int32_t index : gbuffer.material) image.planes.push_back(float(index));
+  }
+  for (const auto& [pass, pass_planes] : gbuffer.colour_passes) {
+    for (const char* channel : {".R", ".G", ".B"}) image.channels.push_back(pass + channel);
+    for (const std::vector<float>* plane : {&pass_planes.r, &pass_planes.g, &pass_planes.b}) {
+      image.planes.insert(image.planes.end(), plane->begin(), plane->end());
+    }
   }
   detail::write_float_exr(image, path);
 }

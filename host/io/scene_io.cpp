@@ -122,13 +122,14 @@ class SceneReader {
 
   Material material(const json& value, const std::string& path) const {
     if (!value.is_object()) fail(path + " must be an object (got " + type_of(value) + ")");
-    check_keys(value, path, {"name", "ambient", "diffuse", "specular", "shininess"});
+    check_keys(value, path,
+               {"name", "ambient", "diffuse", "specular", "shininess", "ambient_pass",
+                "diffuse_pass", "specular_pass"});
     Material m;
-    if (value.contains("name")) {
-      const json& name = value["name"];
-      if (!name.is_string()) fail(path + ".name must be a string (got " + type_of(name) + ")");
-      m.name = name.get<std::string>();
-    }
+    if (value.contains("name")) m.name = text(value["name"], path + ".name");
+    if (value.contains("ambient_pass")) m.ambient_pass = pass_name(value, path, "ambient_pass");
+    if (value.contains("diffuse_pass")) m.diffuse_pass = pass_name(value, path, "diffuse_pass");
+    if (value.contains("specular_pass")) m.specular_pass = pass_name(value, path, "specular_pass");
     m.ambient = triple(required(value, path, "ambient"), path + ".ambient");
     m.diffuse = triple(required(value, path, "diffuse"), path + ".diffuse");
     m.specular = triple(required(value, path, "specular"), path + ".specular");
@@ -136,13 +137,67 @@ class SceneReader {
     return m;
   }
 
+  std::string text(const json& value, const std::string& path) const {
+    if (!value.is_string()) fail(path + " must be a string (got " + type_of(value) + ")");
+    return value.get<std::string>();
+  }
+
+  std::string pass_name(const json& material, const std::string& path, const char* key) const {
+    std::string name = text(material[key], path + "." + key);
+    if (name.empty()) fail(path + "." + key + " must name a colour pass (got \"\")");
+    return name;
+  }
+
   Light light(const json& value, const std::string& path) const {
     if (!value.is_object()) fail(path + " must be an object (got " + type_of(value) + ")");
-    check_keys(value, path, {"position", "intensity", "range"});
     Light l;
-    l.position = triple(required(value, path, "position"), path + ".position");
+    if (value.contains("type")) {
+      const std::string type = text(value["type"], path + ".type");
+      if (type == "directional") {
+        l.type = LightType::directional;
+      } else if (type == "spot") {
+        l.type = LightType::spot;
+      } else if (type != "point") {
+        fail(path + ".type must be \"point\", \"directional\" or \"spot\" (got \"" + type +
+             "\")");
+      }
+    }
+    // Keys that belong to another type are refused by name, like typos.
+    const char* type_name = l.type == LightType::directional ? "directional"
+                            : l.type == LightType::spot      ? "spot"
+                                                             : "point";
+    const std::vector<const char*> not_for_type =
+        l.type == LightType::directional
+            ? std::vector<const char*>{"position", "range", "attenuation", "inner_cone_angle",
+                                       "outer_cone_angle"}
+        : l.type == LightType::point
+            ? std::vector<const char*>{"direction", "inner_cone_angle", "outer_cone_angle"}
+            : std::vector<const char*>{};
+    for (const char* key : not_for_type) {
+      if (value.contains(key)) {
+        fail(path + "." + key + " is not allowed on a " + type_name + " light");
+      }
+    }
+    check_keys(value, path,
+               {"type", "position", "direction", "intensity", "range", "attenuation",
+                "inner_cone_angle", "outer_cone_angle"});
+    if (l.type != LightType::directional) {
+      l.position = triple(required(value, path, "position"), path + ".position");
+    }
+    if (l.type != LightType::point) {
+      l.direction = triple(required(value, path, "direction"), path + ".direction");
+    }
     l.intensity = triple(required(value, path, "intensity"), path + ".intensity");
     if (value.contains("range")) l.range = number(value["range"], path + ".range");
+    if (value.contains("attenuation")) {
+      l.attenuation = triple(value["attenuation"], path + ".attenuation");
+    }
+    if (value.contains("inner_cone_angle")) {
+      l.inner_cone_angle = number(value["inner_cone_angle"], path + ".inner_cone_angle");
+    }
+    if (value.contains("outer_cone_angle")) {
+      l.outer_cone_angle = number(value["outer_cone_angle"], path + ".outer_cone_angle");
+    }
     return l;
   }
 };
@@ -233,14 +288,31 @@ void save_scene(const Scene& scene, const std::string& path) {
     item["diffuse"] = to_json(m.diffuse);
     item["specular"] = to_json(m.specular);
     item["shininess"] = exact_text(m.shininess);
+    if (!m.ambient_pass.empty()) item["ambient_pass"] = m.ambient_pass;
+    if (!m.diffuse_pass.empty()) item["diffuse_pass"] = m.diffuse_pass;
+    if (!m.specular_pass.empty()) item["specular_pass"] = m.specular_pass;
     root["materials"].push_back(item);
   }
   root["lights"] = nlohmann::ordered_json::array();
   for (const Light& l : scene.lights) {
     nlohmann::ordered_json item;
-    item["position"] = to_json(l.position);
+    if (l.type == LightType::directional) {
+      item["type"] = "directional";
+      item["direction"] = to_json(l.direction);
+    } else {
+      if (l.type == LightType::spot) item["type"] = "spot";
+      item["position"] = to_json(l.position);
+      if (l.type == LightType::spot) {
+        item["direction"] = to_json(l.direction);
+        item["inner_cone_angle"] = exact_text(l.inner_cone_angle);
+        item["outer_cone_angle"] = exact_text(l.outer_cone_angle);
+      }
+    }
     item["intensity"] = to_json(l.intensity);
-    if (l.range != 0) item["range"] = exact_text(l.range);
+    if (l.type != LightType::directional) {
+      if (l.range != 0) item["range"] = exact_text(l.range);
+      if (l.has_attenuation()) item["attenuation"] = to_json(l.attenuation);
+    }
     root["lights"].push_back(item);
   }
 

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -86,6 +87,10 @@ bool GBuffer::planes_match_size() const {
        {&position_x, &position_y, &position_z, &normal_x, &normal_y, &normal_z}) {
     if (plane->size() != count) return false;
   }
+  for (const auto& named : colour_passes) {
+    const ColourPass& pass = named.second;
+    if (pass.r.size() != count || pass.g.size() != count || pass.b.size() != count) return false;
+  }
   return material.empty() || material.size() == count;
 }
 
@@ -132,10 +137,54 @@ void validate_scene(const Scene& scene, const std::string& where) {
   for (std::size_t i = 0; i < scene.lights.size(); ++i) {
     const Light& light = scene.lights[i];
     const std::string name = "lights[" + std::to_string(i) + "]";
-    check_triple(light.position, false, where, name + ".position");
     check_triple(light.intensity, true, where, name + ".intensity");
-    check_number(light.range, where, name + ".range");
+    auto fail = [&](const std::string& key, const std::string& problem) {
+      throw Error(where + ": " + name + "." + key + " " + problem);
+    };
+    if (light.type == LightType::directional) {
+      if (light.range != 0) fail("range", "is not allowed on a directional light");
+      if (light.has_attenuation()) fail("attenuation", "is not allowed on a directional light");
+    } else {
+      check_triple(light.position, false, where, name + ".position");
+      check_number(light.range, where, name + ".range");
+      check_triple(light.attenuation, true, where, name + ".attenuation");
+      if (light.attenuation[0] == 0 && light.attenuation[1] == 0 && light.attenuation[2] == 0) {
+        fail("attenuation", "must not be all 0 (got [0, 0, 0])");
+      }
+    }
+    if (light.type != LightType::point) {
+      check_triple(light.direction, false, where, name + ".direction");
+      if (light.direction[0] == 0 && light.direction[1] == 0 && light.direction[2] == 0) {
+        fail("direction", "must not be zero (got [0, 0, 0])");
+      }
+    }
+    if (light.type == LightType::spot) {
+      const float inner = light.inner_cone_angle, outer = light.outer_cone_angle;
+      const float half_pi = 1.57079637f;  // pi / 2 rounded up: outer may be exactly pi / 2
+      if (!(inner >= 0 && inner <= half_pi)) {
+        fail("inner_cone_angle", "must be in [0, pi/2] (got " + format_number(inner) + ")");
+      }
+      if (!(outer >= 0 && outer <= half_pi)) {
+        fail("outer_cone_angle", "must be in [0, pi/2] (got " + format_number(outer) + ")");
+      }
+      if (!(inner < outer)) {
+        fail("outer_cone_angle", "must be greater than inner_cone_angle (got " +
+                                     format_number(outer) + " <= " + format_number(inner) + ")");
+      }
+    }
   }
+}
+
+std::vector<std::string> colour_passes_used(const Scene& scene) {
+  std::vector<std::string> names;
+  for (const Material& m : scene.materials) {
+    for (const std::string* pass : {&m.ambient_pass, &m.diffuse_pass, &m.specular_pass}) {
+      if (!pass->empty() && std::find(names.begin(), names.end(), *pass) == names.end()) {
+        names.push_back(*pass);
+      }
+    }
+  }
+  return names;
 }
 
 void validate_material_indices(const GBuffer& gbuffer, std::size_t material_count) {

@@ -4,6 +4,7 @@
 
 #include <phongcl/types.hpp>
 #include <string>
+#include <vector>
 
 namespace phongcl {
 
@@ -16,11 +17,16 @@ PHONGCL_API Scene parse_scene(const std::string& json_text, const std::string& w
 PHONGCL_API void save_scene(const Scene& scene, const std::string& path);
 
 // G-buffer EXR (docs/formats.md): positions P.X/P.Y/P.Z, normals N.X/N.Y/N.Z, optional
-// "material"; also x/y/z and r/g/b suffixes (any case) and Blender's multilayer
-// "<layer>.Position.X" / "<layer>.Normal.X" (first layer found). A G-buffer beyond `limits`
-// is refused from its header, before any pixel is read.
-PHONGCL_API GBuffer load_gbuffer(const std::string& path, const Limits& limits = {});
-// Writes P.X P.Y P.Z N.X N.Y N.Z material as float channels.
+// "material" (else Blender's "<layer>.IndexMA.X"); also x/y/z and r/g/b suffixes (any
+// case) and Blender's multilayer "<layer>.Position.X" / "<layer>.Normal.X" (first layer
+// found). `colour_passes` names the colour passes to read ("DiffCol": channels
+// DiffCol.R/G/B or <layer>.DiffCol.R/G/B), usually colour_passes_used(scene); a missing
+// one is an error naming the pass and the file. A G-buffer beyond `limits` is refused
+// from its header, before any pixel is read.
+PHONGCL_API GBuffer load_gbuffer(const std::string& path, const Limits& limits = {},
+                                 const std::vector<std::string>& colour_passes = {});
+// Writes P.X P.Y P.Z N.X N.Y N.Z material and each colour pass's <name>.R/G/B as float
+// channels.
 PHONGCL_API void save_gbuffer(const GBuffer& gbuffer, const std::string& path);
 
 struct SaveOptions {

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -28,12 +29,31 @@ struct Material {
   Rgb diffuse{0, 0, 0};   // kd
   Rgb specular{0, 0, 0};  // ks
   float shininess = 0;    // alpha >= 0; 0 gives the pseudo-Lambertian lobe
+  // Colour passes of the G-buffer (GBuffer::colour_passes) whose values multiply ka, kd
+  // or ks at each pixel, per channel (docs/model.md, colour passes); empty: none.
+  std::string ambient_pass, diffuse_pass, specular_pass;
 };
 
+// The three punctual light types of glTF's KHR_lights_punctual (docs/model.md).
+enum class LightType { point, directional, spot };
+
+// {position, intensity, range} is a point light, as before light types existed.
 struct Light {
-  Vec3 position{0, 0, 0};
+  Vec3 position{0, 0, 0};  // point and spot; unused by directional lights
   Rgb intensity{0, 0, 0};  // >= 0 per channel
-  float range = 0;         // > 0: direct effect fades to zero at this distance; 0: unlimited
+  float range = 0;  // point and spot: > 0: direct effect fades to zero at this distance; 0: unlimited
+  LightType type = LightType::point;
+  // Directional and spot: the way the light travels (a spot's axis); non-zero.
+  Vec3 direction{0, 0, -1};
+  // Spot: the cone's half-angles in radians, 0 <= inner < outer <= pi/2.
+  float inner_cone_angle = 0;
+  float outer_cone_angle = 0.78539816339744831f;  // pi / 4
+  // Point and spot: [c, l, q], factor 1 / (c + l d + q d^2); [1, 0, 0] is none.
+  std::array<float, 3> attenuation{1, 0, 0};
+
+  bool has_attenuation() const {
+    return attenuation[0] != 1 || attenuation[1] != 0 || attenuation[2] != 0;
+  }
 };
 
 struct Scene {
@@ -53,6 +73,13 @@ struct PHONGCL_API GBuffer {
   std::vector<float> normal_x, normal_y, normal_z;
   std::vector<int32_t> material;  // empty: material 0 everywhere
   std::string name = "gbuffer";   // what errors call it: load_gbuffer sets the file's path
+  // Per-pixel colours by pass name ("DiffCol"), each three planes R, G, B of width * height
+  // values, for the materials' ambient_pass, diffuse_pass and specular_pass. load_gbuffer
+  // reads only the passes it is asked for.
+  struct ColourPass {
+    std::vector<float> r, g, b;
+  };
+  std::map<std::string, ColourPass> colour_passes;
 
   GBuffer() = default;
   GBuffer(int width, int height);  // all pixels background (NaN positions, zero normals)
@@ -130,6 +157,9 @@ struct ShadeOptions {
 // shininess, positive or zero range, at least one material) and throws Error naming the
 // first problem. `where` prefixes the message (usually the file name).
 PHONGCL_API void validate_scene(const Scene& scene, const std::string& where = "scene");
+
+// The colour passes the scene's materials name, each once, in the order first named.
+PHONGCL_API std::vector<std::string> colour_passes_used(const Scene& scene);
 
 // Throws Error naming the G-buffer (gbuffer.name) and the first pixel whose material
 // index is >= material_count. Every shade checks it.
