@@ -16,6 +16,11 @@
 //   -DLANE_REDUCTIONS   any/all through __builtin_reduce_or/and (PoCL)
 //   -DRESCUE_IN_DOUBLE  precise mode on a device with cl_khr_fp64: the lobe's rescue
 //                       (lobe_s_exact) in double instead of float-float
+//   -DDIRECTIONAL_LIGHTS  some light is directional   } each absent: the scene has none,
+//   -DSPOT_LIGHTS         some light is a spot         } and the light loop has no code
+//   -DATTENUATION         some light is attenuated     } for it
+//   -DAMBIENT_PASS, -DDIFFUSE_PASS, -DSPECULAR_PASS   per-pixel factors of ka, kd, ks
+//                       (colour passes) in the *_pass_r/g/b planes
 //
 // Pixels are laid out in rows padded to whole vectors (row_vectors vectors a row), so a
 // vector never straddles two rows, and each tile of 2^tile_shift x 2^tile_shift pixels
@@ -83,6 +88,7 @@ static inline bool all_lanes(maskv m) { return all(m); }
 #endif
 
 #define LIGHT_STRIDE PHONGCL_LIGHT_STRIDE
+#define SHAPE_STRIDE PHONGCL_SHAPE_STRIDE
 #define MATERIAL_STRIDE PHONGCL_MATERIAL_STRIDE
 
 
@@ -174,8 +180,9 @@ static inline scaled_normal_t scaled_normal_of(vec3v raw_normal) {
 }
 
 // cos(theta_n) with a relative error of a few roundings even near 0: the vector to the
-// light is formed exactly as hi + lo, and its dot with the scaled normal is compensated
-// (Ogita, Rump and Oishi's Dot2 with FMA).
+// light, light - p, is formed exactly as hi + lo, and its dot with the scaled normal is
+// compensated (Ogita, Rump and Oishi's Dot2 with FMA). A directional light passes
+// -direction as `light` and 0 as p.
 static inline realv accurate_cos(scaled_normal_t scaled, real light_x, real light_y,
                                  real light_z, vec3v p, realv distance) {
   const vec3v normal = scaled.normal;
@@ -270,37 +277,8 @@ static inline realv fast_exp2(realv y) {
 #define LOBE_RESCUE
 #endif
 
-#if defined(LOBE_RESCUE) && defined(RESCUE_IN_DOUBLE)
-#pragma OPENCL EXTENSION cl_khr_fp64 : enable
-#define DOUBLEV CAT(double, WIDTH)
-#define TO_DOUBLEV CAT(convert_double, WIDTH)
-
-// s = 1 - cos(theta_r) from the float inputs in double precision. In float, the unit
-// vectors' roundings leave s off by a few 1e-8, which alpha amplifies into more than the
-// precise bound where the lobe is most of a pixel (a material without ambient and
-// diffuse). Only lanes whose float lobe could be that far off come here.
-static inline realv lobe_s_exact(vec3v p, vec3v raw_normal, real light_x, real light_y,
-                                 real light_z, float observer_x, float observer_y,
-                                 float observer_z) {
-  DOUBLEV px = TO_DOUBLEV(p.x), py = TO_DOUBLEV(p.y), pz = TO_DOUBLEV(p.z);
-  DOUBLEV nx = TO_DOUBLEV(raw_normal.x), ny = TO_DOUBLEV(raw_normal.y),
-          nz = TO_DOUBLEV(raw_normal.z);
-  DOUBLEV lx = (double)light_x - px, ly = (double)light_y - py, lz = (double)light_z - pz;
-  DOUBLEV vx = (double)observer_x - px, vy = (double)observer_y - py, vz = (double)observer_z - pz;
-  // Float inputs: squares cannot overflow or underflow a double.
-  DOUBLEV n_scale = rsqrt(nx * nx + ny * ny + nz * nz);
-  DOUBLEV l_scale = rsqrt(lx * lx + ly * ly + lz * lz);
-  DOUBLEV v_scale = rsqrt(vx * vx + vy * vy + vz * vz);
-  nx *= n_scale, ny *= n_scale, nz *= n_scale;
-  lx *= l_scale, ly *= l_scale, lz *= l_scale;
-  vx *= v_scale, vy *= v_scale, vz *= v_scale;
-  DOUBLEV twice_cos = 2 * (nx * lx + ny * ly + nz * lz);
-  DOUBLEV kx = twice_cos * nx - lx - vx, ky = twice_cos * ny - ly - vy,
-          kz = twice_cos * nz - lz - vz;
-  return CAT(convert_float, WIDTH)(0.5 * (kx * kx + ky * ky + kz * kz));
-}
-#elif defined(LOBE_RESCUE)
-// Float-float: a value hi + lo with |lo| at most half an ulp of hi, about 44 bits. Sums
+#ifndef REAL_DOUBLE
+// Float-float (the lobe's rescue without fp64, the spot cone's rescue): a value hi + lo with |lo| at most half an ulp of hi, about 44 bits. Sums
 // and products by Knuth's TwoSum and FMA, without full renormalization: s needs an
 // absolute error below about 2^-30, not the last bit.
 typedef struct {
@@ -345,18 +323,53 @@ static inline void ff_normalize(ffv* x, ffv* y, ffv* z) {
   *z = ff_mul(*z, inverse);
 }
 
+#endif
+
+#if defined(LOBE_RESCUE) && defined(RESCUE_IN_DOUBLE)
+#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+#define DOUBLEV CAT(double, WIDTH)
+#define TO_DOUBLEV CAT(convert_double, WIDTH)
+
+// s = 1 - cos(theta_r) from the float inputs in double precision. In float, the unit
+// vectors' roundings leave s off by a few 1e-8, which alpha amplifies into more than the
+// precise bound where the lobe is most of a pixel (a material without ambient and
+// diffuse). Only lanes whose float lobe could be that far off come here.
+static inline realv lobe_s_exact(vec3v p, vec3v light_origin, vec3v raw_normal, real light_x,
+                                 real light_y, real light_z, float observer_x,
+                                 float observer_y, float observer_z) {
+  DOUBLEV px = TO_DOUBLEV(p.x), py = TO_DOUBLEV(p.y), pz = TO_DOUBLEV(p.z);
+  DOUBLEV nx = TO_DOUBLEV(raw_normal.x), ny = TO_DOUBLEV(raw_normal.y),
+          nz = TO_DOUBLEV(raw_normal.z);
+  DOUBLEV lx = (double)light_x - TO_DOUBLEV(light_origin.x),
+          ly = (double)light_y - TO_DOUBLEV(light_origin.y),
+          lz = (double)light_z - TO_DOUBLEV(light_origin.z);
+  DOUBLEV vx = (double)observer_x - px, vy = (double)observer_y - py, vz = (double)observer_z - pz;
+  // Float inputs: squares cannot overflow or underflow a double.
+  DOUBLEV n_scale = rsqrt(nx * nx + ny * ny + nz * nz);
+  DOUBLEV l_scale = rsqrt(lx * lx + ly * ly + lz * lz);
+  DOUBLEV v_scale = rsqrt(vx * vx + vy * vy + vz * vz);
+  nx *= n_scale, ny *= n_scale, nz *= n_scale;
+  lx *= l_scale, ly *= l_scale, lz *= l_scale;
+  vx *= v_scale, vy *= v_scale, vz *= v_scale;
+  DOUBLEV twice_cos = 2 * (nx * lx + ny * ly + nz * lz);
+  DOUBLEV kx = twice_cos * nx - lx - vx, ky = twice_cos * ny - ly - vy,
+          kz = twice_cos * nz - lz - vz;
+  return CAT(convert_float, WIDTH)(0.5 * (kx * kx + ky * ky + kz * kz));
+}
+#elif defined(LOBE_RESCUE)
 // s = 1 - cos(theta_r) from the float inputs in float-float, where the device has no
 // double precision (see the double version above for why and where).
-static inline realv lobe_s_exact(vec3v p, vec3v raw_normal, real light_x, real light_y,
-                                 real light_z, float observer_x, float observer_y,
-                                 float observer_z) {
+static inline realv lobe_s_exact(vec3v p, vec3v light_origin, vec3v raw_normal, real light_x,
+                                 real light_y, real light_z, float observer_x,
+                                 float observer_y, float observer_z) {
   ffv n[3] = {{raw_normal.x, 0}, {raw_normal.y, 0}, {raw_normal.z, 0}};
   ffv l[3], v[3];
   const real light[3] = {light_x, light_y, light_z};
   const real observer[3] = {observer_x, observer_y, observer_z};
   const realv position[3] = {p.x, p.y, p.z};
+  const realv origin[3] = {light_origin.x, light_origin.y, light_origin.z};
   for (int c = 0; c < 3; ++c) {  // differences of floats are exact as hi + lo
-    l[c].hi = two_sum((realv)light[c], -position[c], &l[c].lo);
+    l[c].hi = two_sum((realv)light[c], -origin[c], &l[c].lo);
     v[c].hi = two_sum((realv)observer[c], -position[c], &v[c].lo);
   }
   ff_normalize(&n[0], &n[1], &n[2]);
@@ -371,6 +384,69 @@ static inline realv lobe_s_exact(vec3v p, vec3v raw_normal, real light_x, real l
   }
   return (realv)0.5 * (squared.hi + squared.lo);
 }
+#endif
+
+#ifdef SPOT_LIGHTS
+// The share of a pixel's error that the cone's float rounding may take before t is
+// recomputed exactly: a tenth of each mode's bound.
+#ifdef FAST
+#define CONE_BUDGET 1e-4f
+#else
+#define CONE_BUDGET 1e-6f
+#endif
+
+// A spot light's cone factor (docs/model.md): t = clamp((cd - cos outer) * scale, 0, 1),
+// squared, with cd = axis . (-l). It is formed as t = ((1 - cos outer) - (1 - cd)) * scale
+// with 1 - cd = |axis + l|^2 / 2, which keeps its relative accuracy near cd = 1 (narrow
+// cones), and 1 - cos outer from the host as hi + lo.
+typedef struct {
+  real axis_x, axis_y, axis_z;  // unit
+  real outer_hi, outer_lo;      // 1 - cos(outer angle) = hi + lo
+  real scale;                   // 1 / max(1e-3, cos inner - cos outer)
+} cone_t;
+
+static inline cone_t cone_of(__global const float* shape) {
+  // Scaled by the largest component first, so no finite axis overflows or underflows.
+  real largest = fmax(fabs((real)shape[0]), fmax(fabs((real)shape[1]), fabs((real)shape[2])));
+  real ax = shape[0] / largest, ay = shape[1] / largest, az = shape[2] / largest;
+  real inverse = rsqrt(ax * ax + ay * ay + az * az);
+  cone_t cone = {ax * inverse, ay * inverse, az * inverse, shape[3], shape[4],
+                 (real)shape[5] + (real)shape[9]};
+  return cone;
+}
+
+// t before clamping, from the unit vector l towards the light, in `real`.
+static inline realv cone_t_of(cone_t cone, vec3v l) {
+  vec3v sum = {(realv)cone.axis_x + l.x, (realv)cone.axis_y + l.y, (realv)cone.axis_z + l.z};
+  realv one_minus_cd = (realv)0.5 * dot3(sum, sum);
+  return (((realv)cone.outer_hi - one_minus_cd) + (realv)cone.outer_lo) * (realv)cone.scale;
+}
+
+#ifndef REAL_DOUBLE
+// The same t from the float inputs in float-float: l = (light - p) / |light - p| and the
+// axis are normalized in float-float, so 1 - cd carries an absolute error near 2^-44
+// instead of float's few 1e-8, which the cone's scale (up to 1e3) would amplify.
+static inline realv cone_t_exact(__global const float* shape, real light_x, real light_y,
+                                 real light_z, vec3v p) {
+  ffv l[3], axis[3];
+  const real light[3] = {light_x, light_y, light_z};
+  const realv position[3] = {p.x, p.y, p.z};
+  for (int c = 0; c < 3; ++c) {
+    l[c].hi = two_sum((realv)light[c], -position[c], &l[c].lo);
+    axis[c] = (ffv){(realv)shape[c], (realv)0};
+  }
+  ff_normalize(&l[0], &l[1], &l[2]);
+  ff_normalize(&axis[0], &axis[1], &axis[2]);
+  ffv squared = {0, 0};
+  for (int c = 0; c < 3; ++c) {
+    ffv sum = ff_add(axis[c], l[c]);
+    squared = ff_add(squared, ff_mul(sum, sum));
+  }
+  ffv one_minus_cd = {(realv)0.5 * squared.hi, (realv)0.5 * squared.lo};
+  ffv difference = ff_sub((ffv){(realv)shape[3], (realv)shape[4]}, one_minus_cd);
+  return (difference.hi + difference.lo) * (realv)shape[5];
+}
+#endif
 #endif
 
 // max(cos, 0)^shininess for shininess > 0.
@@ -469,7 +545,17 @@ __kernel void shade(__global const float* restrict position_x,
                     __global const float* restrict normal_y,
                     __global const float* restrict normal_z,
                     __global const int* restrict material_index,
+                    __global const float* restrict ambient_pass_r,  // colour passes (or
+                    __global const float* restrict ambient_pass_g,  // unused): factors of
+                    __global const float* restrict ambient_pass_b,  // ka, kd and ks per
+                    __global const float* restrict diffuse_pass_r,  // pixel
+                    __global const float* restrict diffuse_pass_g,
+                    __global const float* restrict diffuse_pass_b,
+                    __global const float* restrict specular_pass_r,
+                    __global const float* restrict specular_pass_g,
+                    __global const float* restrict specular_pass_b,
                     __global const float* restrict lights,
+                    __global const float* restrict light_shapes,  // spot and attenuation
                     __global const int* restrict tile_light_offsets,  // tiles + 1 entries
                     __global const int* restrict tile_lights,         // light indices
                     int row_vectors, int tiles_x, int tile_shift,
@@ -497,6 +583,22 @@ __kernel void shade(__global const float* restrict position_x,
                    isfinite(raw_normal.y) & isfinite(raw_normal.z) &
                    (raw_normal.x != 0 | raw_normal.y != 0 | raw_normal.z != 0) &
                    TO_MASK(material >= 0);
+  // A colour pass's value that is not finite or negative makes the pixel background.
+#define LOAD_PASS(name, factors)                                                          \
+  realv factors[3] = {LOAD_PLANE(name##_r, group), LOAD_PLANE(name##_g, group),          \
+                      LOAD_PLANE(name##_b, group)};                                      \
+  for (int c = 0; c < 3; ++c) {                                                          \
+    geometry &= isfinite(factors[c]) & (factors[c] >= 0);                                \
+  }
+#ifdef AMBIENT_PASS
+  LOAD_PASS(ambient_pass, ambient_factors)
+#endif
+#ifdef DIFFUSE_PASS
+  LOAD_PASS(diffuse_pass, diffuse_factors)
+#endif
+#ifdef SPECULAR_PASS
+  LOAD_PASS(specular_pass, specular_factors)
+#endif
   realv out_r = (realv)background_r, out_g = (realv)background_g, out_b = (realv)background_b;
 #ifdef WITH_AOV
   realv ambient_r = 0, ambient_g = 0, ambient_b = 0;
@@ -559,6 +661,17 @@ __kernel void shade(__global const float* restrict position_x,
       }
       shininess = CAT(vload, WIDTH)(0, lane_alpha);
     }
+    for (int c = 0; c < 3; ++c) {  // background lanes keep the material's own values
+#ifdef AMBIENT_PASS
+      ka[c] *= select((realv)1, ambient_factors[c], geometry);
+#endif
+#ifdef DIFFUSE_PASS
+      kd[c] *= select((realv)1, diffuse_factors[c], geometry);
+#endif
+#ifdef SPECULAR_PASS
+      ks[c] *= select((realv)1, specular_factors[c], geometry);
+#endif
+    }
     maskv has_specular = ks[0] > 0 | ks[1] > 0 | ks[2] > 0;
     // Lanes whose lobe is 1 wherever lit (shininess 0), and lanes that have a lobe to
     // evaluate: combined once here to keep few masks live in the light loop.
@@ -604,12 +717,30 @@ __kernel void shade(__global const float* restrict position_x,
       realv block_diffuse_r = 0, block_diffuse_g = 0, block_diffuse_b = 0;
       realv block_specular_r = 0, block_specular_g = 0, block_specular_b = 0;
       for (int entry = block_start; entry < block_end; ++entry) {
-        __global const float* light = lights + tile_lights[entry] * LIGHT_STRIDE;
-        vec3v to_light = {(realv)light[0] - p.x, (realv)light[1] - p.y, (realv)light[2] - p.z};
+        const int light_index = tile_lights[entry];
+        __global const float* light = lights + light_index * LIGHT_STRIDE;
+#if defined(DIRECTIONAL_LIGHTS) || defined(SPOT_LIGHTS) || defined(ATTENUATION)
+        const int flags = (int)light[7];
+#endif
+#ifdef DIRECTIONAL_LIGHTS
+        // A directional light is a light at -direction seen from the origin: l is
+        // -direction / |direction| at every pixel, and `distance` is |direction|.
+        const bool directional = (flags & PHONGCL_LIGHT_DIRECTIONAL) != 0;
+        const real light_x = directional ? -light[0] : light[0];
+        const real light_y = directional ? -light[1] : light[1];
+        const real light_z = directional ? -light[2] : light[2];
+        const vec3v light_origin = directional ? (vec3v){(realv)0, (realv)0, (realv)0} : p;
+#else
+        const real light_x = light[0], light_y = light[1], light_z = light[2];
+        const vec3v light_origin = p;
+#endif
+        vec3v to_light = {(realv)light_x - light_origin.x, (realv)light_y - light_origin.y,
+                          (realv)light_z - light_origin.z};
         realv distance;
 #if defined(NO_SPECULAR) || defined(FAST)
         // Only dot products with the unit vector l are needed (cos(theta_n), and l . v for
-        // fast's cos(theta_r)): n . (r_m - p) / |r_m - p|, without forming l.
+        // fast's cos(theta_r)): n . (r_m - p) / |r_m - p|, without forming l (but for the
+        // spot cone).
         realv squared = dot3(to_light, to_light);
         realv inverse = inverse_sqrt(squared);
         distance = squared * inverse;
@@ -617,14 +748,22 @@ __kernel void shade(__global const float* restrict position_x,
 #ifdef FAST
         realv light_dot_v = dot3(to_light, v) * inverse;
 #endif
+#ifdef SPOT_LIGHTS
+        vec3v l = {to_light.x * inverse, to_light.y * inverse, to_light.z * inverse};
+#endif
         maskv safe = squared > SAFE_SQUARED_MIN & squared < SAFE_SQUARED_MAX;
         if (!all_lanes(safe)) {
           realv rescaled_distance;
-          vec3v l = normalize_with_length(to_light, &rescaled_distance);
+          vec3v rescaled = normalize_with_length(to_light, &rescaled_distance);
           distance = select(rescaled_distance, distance, safe);
-          cos_normal = select(dot3(n, l), cos_normal, safe);
+          cos_normal = select(dot3(n, rescaled), cos_normal, safe);
 #ifdef FAST
-          light_dot_v = select(dot3(l, v), light_dot_v, safe);
+          light_dot_v = select(dot3(rescaled, v), light_dot_v, safe);
+#endif
+#ifdef SPOT_LIGHTS
+          l.x = select(rescaled.x, l.x, safe);
+          l.y = select(rescaled.y, l.y, safe);
+          l.z = select(rescaled.z, l.z, safe);
 #endif
         }
 #else
@@ -634,7 +773,8 @@ __kernel void shade(__global const float* restrict position_x,
 #ifndef REAL_DOUBLE
         if (any_lane(fabs(cos_normal) < ACCURATE_COS_BELOW)) {
           cos_normal = select(cos_normal,
-                              accurate_cos(scaled_normal, light[0], light[1], light[2], p, distance),
+                              accurate_cos(scaled_normal, light_x, light_y, light_z, light_origin,
+                                           distance),
                               fabs(cos_normal) < ACCURATE_COS_BELOW);
         }
 #endif
@@ -685,15 +825,66 @@ __kernel void shade(__global const float* restrict position_x,
               in_lobe & (shininess * (realv)3e-8f * sqrt(s) * lobe * light_peak *
                              specular_over_ambient > (realv)1e-6f * ((realv)1 - s));
           if (any_lane(needs_double)) {
-            realv exact_s = lobe_s_exact(p, raw_normal_of(group, geometry, normal_x, normal_y,
-                                                               normal_z),
-                                             light[0], light[1], light[2], observer_x, observer_y,
-                                             observer_z);
+            realv exact_s = lobe_s_exact(p, light_origin,
+                                         raw_normal_of(group, geometry, normal_x, normal_y,
+                                                       normal_z),
+                                         light_x, light_y, light_z, observer_x, observer_y,
+                                         observer_z);
             lobe = select(lobe, specular_lobe(select((realv)0.5, exact_s, in_lobe), shininess),
                           needs_double);
           }
 #endif
           specular = select(specular, lobe, in_lobe);
+        }
+#endif
+
+#if defined(SPOT_LIGHTS) || defined(ATTENUATION)
+        // Attenuation a and the spot cone's s (docs/model.md) scale both terms; other
+        // lights skip them.
+        if (flags & (PHONGCL_LIGHT_SPOT | PHONGCL_LIGHT_ATTENUATED)) {
+          __global const float* shape = light_shapes + light_index * SHAPE_STRIDE;
+          realv factor = 1;
+#ifdef ATTENUATION
+          if (flags & PHONGCL_LIGHT_ATTENUATED) {  // 1 / (c + l d + q d^2)
+            factor = (realv)1 / fma(fma((realv)shape[8], distance, (realv)shape[7]), distance,
+                                    (realv)shape[6]);
+          }
+#endif
+#ifdef SPOT_LIGHTS
+          if (flags & PHONGCL_LIGHT_SPOT) {
+            const cone_t cone = cone_of(shape);
+            realv t = cone_t_of(cone, l);
+#ifndef REAL_DOUBLE
+            // In float, 1 - cd is off by up to about 5e-7 |axis + l| + 3e-7 (1 - cd), and t
+            // by scale times that: a relative error 2 dt / t of s. Where that, times the
+            // light's share of the pixel (its direct part over the pixel's ambient part, a
+            // lower bound of the pixel), could pass CONE_BUDGET, t is recomputed in
+            // float-float (cone_t_exact).
+            realv one_minus_cd = ((realv)cone.outer_hi + (realv)cone.outer_lo) - t / (realv)cone.scale;
+            realv dt = (realv)cone.scale * fma((realv)5e-7f, sqrt(fmax((realv)2 * one_minus_cd, (realv)0)),
+                                               (realv)3e-7f * fabs(one_minus_cd));
+            maskv in_band = lit & (t > -dt) & (t < (realv)1);
+            if (any_lane(in_band)) {
+              realv share = 0;
+              const real intensity[3] = {light[3], light[4], light[5]};
+              for (int c = 0; c < 3; ++c) {
+                realv direct = fma(kd[c], diffuse, ks[c] * specular) * factor * (realv)intensity[c];
+                share = fmax(share, direct / (ka[c] * ambient_intensity[c]));
+              }
+              maskv needs_exact = in_band & ((realv)2 * dt * share > (realv)CONE_BUDGET * t);
+              if (any_lane(needs_exact)) {
+                t = select(t, cone_t_exact(shape, light_x, light_y, light_z, p), needs_exact);
+              }
+            }
+#endif
+            t = clamp(t, (realv)0, (realv)1);
+            factor *= t * t;
+          }
+#endif
+          diffuse *= factor;
+#ifndef NO_SPECULAR
+          specular *= factor;
+#endif
         }
 #endif
 

@@ -36,16 +36,25 @@ inline bool is_background(const Vec3& p, const Vec3& normal, int32_t material) {
   return (normal[0] == 0 && normal[1] == 0 && normal[2] == 0) || material < 0;
 }
 
+// Per-pixel factors of ka, kd and ks (colour passes), per channel.
+struct CoefficientFactors {
+  Vec3d ambient{1, 1, 1}, diffuse{1, 1, 1}, specular{1, 1, 1};
+};
+
 // One pixel (not background) in double precision.
 inline ReferenceParts reference_pixel(const Vec3& position, const Vec3& raw_normal,
-                                      const Material& material, const Scene& scene) {
+                                      const Material& material, const Scene& scene,
+                                      const CoefficientFactors& factors = {}) {
   const Vec3d p = to_double(position);
   const Vec3d n = scale(to_double(raw_normal), 1 / length(to_double(raw_normal)));
   const Vec3d to_observer = sub(to_double(scene.observer), p);
   const double observer_distance = length(to_observer);
   ReferenceParts parts;
   for (const Light& light : scene.lights) {
-    const Vec3d to_light = sub(to_double(light.position), p);
+    const bool directional = light.type == LightType::directional;
+    // A directional light: l = -direction everywhere (distance: unused but non-zero).
+    const Vec3d to_light = directional ? scale(to_double(light.direction), -1)
+                                       : sub(to_double(light.position), p);
     const double distance = length(to_light);
     double diffuse = 0, specular = 0;
     if (distance > 0) {
@@ -60,18 +69,34 @@ inline ReferenceParts reference_pixel(const Vec3& position, const Vec3& raw_norm
           const Vec3d k = sub(scale(n, 2 * cn), l);
           specular = std::pow(std::max(dot(k, v), 0.0), double(material.shininess));
         }
+        double factor = 1;  // w * a * s
         if (light.range > 0) {
           const double q = distance / light.range;
           const double w = std::clamp(1 - q * q * q * q, 0.0, 1.0);
-          diffuse *= w * w;
-          specular *= w * w;
+          factor *= w * w;
         }
+        if (!directional) {
+          const std::array<float, 3>& att = light.attenuation;
+          factor /= double(att[0]) + double(att[1]) * distance + double(att[2]) * distance * distance;
+        }
+        if (light.type == LightType::spot) {
+          const Vec3d axis = scale(to_double(light.direction), 1 / length(to_double(light.direction)));
+          const double cd = -dot(axis, l);
+          const double cos_outer = std::cos(double(light.outer_cone_angle));
+          const double cos_inner = std::cos(double(light.inner_cone_angle));
+          const double t = std::clamp((cd - cos_outer) / std::max(1e-3, cos_inner - cos_outer), 0.0, 1.0);
+          factor *= t * t;
+        }
+        diffuse *= factor;
+        specular *= factor;
       }
     }
     for (int c = 0; c < 3; ++c) {
-      parts.ambient[c] += double(material.ambient[c]) * light.intensity[c];
-      parts.diffuse[c] += double(material.diffuse[c]) * diffuse * light.intensity[c];
-      parts.specular[c] += double(material.specular[c]) * specular * light.intensity[c];
+      parts.ambient[c] += double(material.ambient[c]) * factors.ambient[c] * light.intensity[c];
+      parts.diffuse[c] +=
+          double(material.diffuse[c]) * factors.diffuse[c] * diffuse * light.intensity[c];
+      parts.specular[c] +=
+          double(material.specular[c]) * factors.specular[c] * specular * light.intensity[c];
     }
   }
   return parts;
@@ -97,7 +122,24 @@ inline Image reference_shade(const GBuffer& gbuffer, const Scene& scene, bool ao
       for (int c = 0; c < 3; ++c) image.plane(std::size_t(c))[i] = scene.background[c];
       continue;  // AOV planes stay 0
     }
-    const ReferenceParts parts = reference_pixel(p, n, scene.materials[std::size_t(m)], scene);
+    // Colour passes multiply the coefficients per pixel; a non-finite or negative value
+    // makes the pixel background.
+    const Material& material = scene.materials[std::size_t(m)];
+    CoefficientFactors factors;
+    bool background = false;
+    for (auto [pass, factor] : {std::pair{&material.ambient_pass, &factors.ambient},
+                                std::pair{&material.diffuse_pass, &factors.diffuse},
+                                std::pair{&material.specular_pass, &factors.specular}}) {
+      if (pass->empty()) continue;
+      const GBuffer::ColourPass& planes = gbuffer.colour_passes.at(*pass);
+      *factor = {planes.r[i], planes.g[i], planes.b[i]};
+      for (double value : *factor) background = background || !std::isfinite(value) || value < 0;
+    }
+    if (background) {
+      for (int c = 0; c < 3; ++c) image.plane(std::size_t(c))[i] = scene.background[c];
+      continue;
+    }
+    const ReferenceParts parts = reference_pixel(p, n, material, scene, factors);
     const Vec3d total = parts.total();
     for (std::size_t c = 0; c < 3; ++c) {
       image.plane(c)[i] = float(total[c]);

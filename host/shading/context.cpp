@@ -23,6 +23,7 @@ namespace {
 
 // The layouts shared with kernels/phong.cl (kernels/layout.h).
 constexpr std::size_t kLightStride = PHONGCL_LIGHT_STRIDE;
+constexpr std::size_t kShapeStride = PHONGCL_SHAPE_STRIDE;
 constexpr std::size_t kMaterialStride = PHONGCL_MATERIAL_STRIDE;
 // Work-items (vectors of pixels) per work-group. Left to itself, PoCL 3.1 makes groups of
 // 4096 work-items: four for a 512 x 512 image, shared out unevenly between the CPU's
@@ -65,7 +66,18 @@ struct KernelConfig {
   std::string build_options;
 };
 
-KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene, const DeviceInfo& device) {
+// The colour pass a material names for ka (kind 0), kd (1) or ks (2); empty: none.
+const std::string& pass_of(const Material& material, int kind) {
+  return kind == 0 ? material.ambient_pass : kind == 1 ? material.diffuse_pass : material.specular_pass;
+}
+
+bool any_pass_of_kind(const Scene& scene, int kind) {
+  return std::any_of(scene.materials.begin(), scene.materials.end(),
+                     [&](const Material& m) { return !pass_of(m, kind).empty(); });
+}
+
+KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene,
+                              const std::vector<Light>& lights, const DeviceInfo& device) {
   KernelConfig config;
   config.vector_width = pixels_per_work_item(mode);
   std::string& options = config.build_options;
@@ -84,6 +96,20 @@ KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene, const Dev
       options += " -DINTEGER_SHININESS=" + std::to_string(n);
   }
   if (aov) options += " -DWITH_AOV";
+  // Each light type and factor only where the scene has it: a scene of point lights runs
+  // the light loop it always ran.
+  auto any_light = [&](auto predicate) { return std::any_of(lights.begin(), lights.end(), predicate); };
+  if (any_light([](const Light& l) { return l.type == LightType::directional; })) {
+    options += " -DDIRECTIONAL_LIGHTS";
+  }
+  if (any_light([](const Light& l) { return l.type == LightType::spot; })) options += " -DSPOT_LIGHTS";
+  if (any_light([](const Light& l) { return l.type != LightType::directional && l.has_attenuation(); })) {
+    options += " -DATTENUATION";
+  }
+  const char* pass_options[3] = {" -DAMBIENT_PASS", " -DDIFFUSE_PASS", " -DSPECULAR_PASS"};
+  for (int kind = 0; kind < 3; ++kind) {
+    if (any_pass_of_kind(scene, kind)) options += pass_options[kind];
+  }
   return config;
 }
 
@@ -105,6 +131,7 @@ void validate_gbuffer_shape(const GBuffer& gbuffer) {
 // scaling itself is exact.
 struct PackedScene {
   std::vector<float> lights;
+  std::vector<float> shapes;  // spot cones and attenuation, kShapeStride per light
   std::vector<float> materials;
   std::vector<Light> kept_lights;  // those of non-zero intensity, in kernel order
   int intensity_exponent = 0;
@@ -127,12 +154,29 @@ PackedScene pack_scene(const Scene& scene) {
       scaled[c] = static_cast<float>(intensity);
       packed.ambient_intensity[c] += intensity;
     }
-    packed.lights.insert(packed.lights.end(),
-                         {light.position[0], light.position[1], light.position[2], scaled[0],
-                          scaled[1], scaled[2], light.range, 0.0f});
+    const bool directional = light.type == LightType::directional;
+    const Vec3& where = directional ? light.direction : light.position;
+    int flags = directional ? PHONGCL_LIGHT_DIRECTIONAL : 0;
+    if (light.type == LightType::spot) flags |= PHONGCL_LIGHT_SPOT;
+    if (!directional && light.has_attenuation()) flags |= PHONGCL_LIGHT_ATTENUATED;
+    packed.lights.insert(packed.lights.end(), {where[0], where[1], where[2], scaled[0], scaled[1],
+                                               scaled[2], light.range, float(flags)});
+    // 1 - cos(angle) = 2 sin^2(angle / 2) in double: exact enough for narrow cones too.
+    auto one_minus_cos = [](double angle) { return 2 * std::pow(std::sin(angle / 2), 2); };
+    const double outer = one_minus_cos(light.outer_cone_angle);
+    const double scale = 1 / std::max(1e-3, outer - one_minus_cos(light.inner_cone_angle));
+    const float outer_hi = float(outer), scale_hi = float(scale);
+    packed.shapes.insert(packed.shapes.end(),
+                         {light.direction[0], light.direction[1], light.direction[2], outer_hi,
+                          float(outer - outer_hi), scale_hi, light.attenuation[0],
+                          light.attenuation[1], light.attenuation[2], float(scale - scale_hi),
+                          0.0f, 0.0f});
     packed.kept_lights.push_back(light);
   }
-  if (packed.lights.empty()) packed.lights.resize(kLightStride);  // no zero-size buffers
+  if (packed.lights.empty()) {  // no zero-size buffers
+    packed.lights.resize(kLightStride);
+    packed.shapes.resize(kShapeStride);
+  }
   packed.materials.reserve(scene.materials.size() * kMaterialStride);
   for (const Material& m : scene.materials) {
     packed.materials.insert(
@@ -141,6 +185,60 @@ PackedScene pack_scene(const Scene& scene) {
          m.specular[0], m.specular[1], m.specular[2], m.shininess, 0.0f, 0.0f});
   }
   return packed;
+}
+
+// The per-pixel factors of ka, kd and ks (kinds 0, 1, 2) from the colour passes the
+// materials name: where every material names the same pass, that pass's planes in the
+// G-buffer; else planes composed here, a pixel's value from its material's pass or 1.
+// The kernel reads composed planes in place (zero-copy) until the shade ends, so the job
+// owns them (moving a vector keeps its memory); `planes` is for the upload only.
+struct ColourFactors {
+  bool used[3] = {false, false, false};
+  const std::vector<float>* planes[3][3] = {};  // [kind][channel]
+  std::vector<float> composed[3][3];
+
+  bool any() const { return used[0] || used[1] || used[2]; }
+};
+
+void find_colour_factors(const GBuffer& gbuffer, const Scene& scene, ColourFactors& factors) {
+  const std::size_t count = gbuffer.pixel_count();
+  for (int kind = 0; kind < 3; ++kind) {
+    if (!any_pass_of_kind(scene, kind)) continue;
+    factors.used[kind] = true;
+    // Each material's pass planes, null where it names none.
+    std::vector<const GBuffer::ColourPass*> passes(scene.materials.size(), nullptr);
+    for (std::size_t m = 0; m < scene.materials.size(); ++m) {
+      const std::string& name = pass_of(scene.materials[m], kind);
+      if (name.empty()) continue;
+      const auto found = gbuffer.colour_passes.find(name);
+      if (found == gbuffer.colour_passes.end()) {
+        const char* keys[3] = {"ambient_pass", "diffuse_pass", "specular_pass"};
+        throw Error(gbuffer.name + ": no colour pass '" + name + "', which materials[" +
+                    std::to_string(m) + "]." + keys[kind] + " names");
+      }
+      passes[m] = &found->second;
+    }
+    const bool shared =
+        std::all_of(passes.begin(), passes.end(), [&](auto* pass) { return pass == passes[0]; });
+    for (int c = 0; c < 3; ++c) {
+      auto plane_of = [c](const GBuffer::ColourPass* pass) {
+        return c == 0 ? &pass->r : c == 1 ? &pass->g : &pass->b;
+      };
+      if (shared) {
+        factors.planes[kind][c] = plane_of(passes[0]);
+        continue;
+      }
+      std::vector<float>& plane = factors.composed[kind][c];
+      plane.assign(count, 1.0f);
+      for (std::size_t i = 0; i < count; ++i) {
+        const int32_t m = gbuffer.material.empty() ? 0 : gbuffer.material[i];
+        if (m >= 0 && passes[std::size_t(m)] != nullptr) {
+          plane[i] = (*plane_of(passes[std::size_t(m)]))[i];
+        }
+      }
+      factors.planes[kind][c] = &plane;
+    }
+  }
 }
 
 }  // namespace
@@ -158,7 +256,9 @@ struct Context::Impl {
     std::size_t channel_count = 0;
     std::size_t vector_width = 1;  // pixels per work-item
     std::size_t row_stride = 0;    // pixels per row on the device: width padded to vectors
-    cl::Buffer position[3], normal[3], material, lights, materials, ambient, out;
+    cl::Buffer position[3], normal[3], material, lights, shapes, materials, ambient, out;
+    cl::Buffer colour_factors[3][3];  // [kind][channel]; job.lights where unused
+    ColourFactors factors;
     cl::Buffer tile_light_offsets, tile_lights;
     TileLights tiles;
     bool light_count_aov = false;  // add a "lightcount" plane on the host
@@ -251,6 +351,7 @@ void Context::Impl::build(Job& job, const KernelConfig& config, ShadeStats* stat
 // packed scene to the device, and the output buffer over job.image (allocated first).
 void Context::Impl::upload(const cl::CommandQueue& queue, Job& job, const GBuffer& gbuffer,
                            const PackedScene& packed, Mode mode) const {
+  const ColourFactors& factors = job.factors;
   const std::size_t plane_bytes = job.padded_count * sizeof(float);
   // Rows go to the device padded to whole vectors; padding pixels are background.
   const std::array<cl::size_type, 3> origin{0, 0, 0};
@@ -304,6 +405,13 @@ void Context::Impl::upload(const cl::CommandQueue& queue, Job& job, const GBuffe
   job.tiles.lights.pop_back();
 
   job.lights = copy_to_device(packed.lights.data(), packed.lights.size() * sizeof(float));
+  job.shapes = copy_to_device(packed.shapes.data(), packed.shapes.size() * sizeof(float));
+  for (int kind = 0; kind < 3; ++kind) {
+    for (int c = 0; c < 3; ++c) {
+      job.colour_factors[kind][c] =
+          factors.used[kind] ? upload_plane(*factors.planes[kind][c]) : job.lights;
+    }
+  }
   job.materials = copy_to_device(packed.materials.data(), packed.materials.size() * sizeof(float));
   if (mode == Mode::reference) {  // the kernel's `real`
     job.ambient = copy_to_device(packed.ambient_intensity, sizeof(packed.ambient_intensity));
@@ -330,7 +438,14 @@ void Context::Impl::bind_arguments(Job& job, const PackedScene& packed, const Sc
   k.setArg(kNormalY, job.normal[1]);
   k.setArg(kNormalZ, job.normal[2]);
   k.setArg(kMaterialIndex, job.material);
+  const KernelArgument factor_arguments[3][3] = {{kAmbientPassR, kAmbientPassG, kAmbientPassB},
+                                                 {kDiffusePassR, kDiffusePassG, kDiffusePassB},
+                                                 {kSpecularPassR, kSpecularPassG, kSpecularPassB}};
+  for (int kind = 0; kind < 3; ++kind) {
+    for (int c = 0; c < 3; ++c) k.setArg(factor_arguments[kind][c], job.colour_factors[kind][c]);
+  }
   k.setArg(kLights, job.lights);
+  k.setArg(kLightShapes, job.shapes);
   k.setArg(kTileLightOffsets, job.tile_light_offsets);
   k.setArg(kTileLights, job.tile_lights);
   k.setArg(kRowVectors, static_cast<cl_int>(job.row_stride / job.vector_width));
@@ -360,10 +475,14 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
     return job;
   }
   const PackedScene packed = pack_scene(scene);
+  find_colour_factors(gbuffer, scene, job.factors);
 
   const auto cull_start = std::chrono::steady_clock::now();
-  job.tiles = build_tile_lights(gbuffer, packed.kept_lights, scene.materials, options.tolerance,
-                                options.culling, options.stats != nullptr);
+  // The tolerance's bounds come from the materials' coefficients, which colour passes
+  // change per pixel: with passes, only the skips that change nothing.
+  job.tiles = build_tile_lights(gbuffer, packed.kept_lights, scene.materials,
+                                job.factors.any() ? 0.0 : options.tolerance, options.culling,
+                                options.stats != nullptr);
   if (options.stats != nullptr) {
     options.stats->pairs_total = job.tiles.pairs_total;
     options.stats->pairs_evaluated = job.tiles.pairs_evaluated;
@@ -377,7 +496,8 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
   try {
     // The program first: if its build fails, no upload from the caller's memory is left
     // in flight behind the exception.
-    build(job, configure_kernel(options.mode, options.aov, scene, info), options.stats);
+    build(job, configure_kernel(options.mode, options.aov, scene, packed.kept_lights, info),
+          options.stats);
     job.image = output_image(gbuffer, options.aov, job.light_count_aov ? &job.tiles : nullptr,
                              std::move(reuse));
     upload(queue, job, gbuffer, packed, options.mode);

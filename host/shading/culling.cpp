@@ -223,25 +223,76 @@ bool behind_every_surface(const TileBounds& b, const Vec3d& light) {
   return bound < -kMargin * scale;
 }
 
+// The same for a directional light, whose l = -direction is the same at every pixel:
+// an upper bound of N . l over the tile's normals.
+bool behind_every_surface_directional(const TileBounds& b, const Vec3d& l) {
+  double bound = 0, scale = 0;
+  for (int c = 0; c < 3; ++c) {
+    bound += std::max(b.normal_low[c] * l[c], b.normal_high[c] * l[c]);
+    scale += std::max(std::fabs(b.normal_low[c]), std::fabs(b.normal_high[c])) * std::fabs(l[c]);
+  }
+  return bound < -kMargin * scale;
+}
+
+// Whether a spot light's cone (half-angle outer) misses the sphere around the tile's
+// bounding box: the sphere lies behind the light's plane, or farther from the cone's
+// surface than its radius (the cone factor is 0 outside the outer angle).
+bool outside_cone(const TileBounds& b, const Light& light, const Vec3d& position) {
+  Vec3d centre, to_centre, axis{light.direction[0], light.direction[1], light.direction[2]};
+  double radius_squared = 0;
+  for (int c = 0; c < 3; ++c) {
+    centre[c] = 0.5 * (b.low[c] + b.high[c]);
+    radius_squared += 0.25 * (b.high[c] - b.low[c]) * (b.high[c] - b.low[c]);
+    to_centre[c] = centre[c] - position[c];
+  }
+  const double axis_length = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+  const double along = (to_centre[0] * axis[0] + to_centre[1] * axis[1] + to_centre[2] * axis[2]) /
+                       axis_length;
+  const double squared =
+      to_centre[0] * to_centre[0] + to_centre[1] * to_centre[1] + to_centre[2] * to_centre[2];
+  const double across = std::sqrt(std::max(0.0, squared - along * along));
+  // Margins for rounding here and in the float kernel, relative to the distances involved.
+  const double radius = std::sqrt(radius_squared) * (1 + kMargin) + kMargin * std::sqrt(squared);
+  const double outer = light.outer_cone_angle;
+  if (along < -radius) return true;
+  return std::cos(outer) * across - std::sin(outer) * along > radius;
+}
+
 // Whether the light can change a pixel of the tile at all (docs/model.md): its range
-// reaches the tile's bounding box and it lies in front of at least one surface.
+// reaches the tile's bounding box, its cone reaches it (spot) and it lies in front of at
+// least one surface.
 bool may_reach(const TileBounds& b, const Light& light) {
+  if (light.type == LightType::directional) {
+    return !behind_every_surface_directional(
+        b, Vec3d{-light.direction[0], -light.direction[1], -light.direction[2]});
+  }
   const Vec3d position{light.position[0], light.position[1], light.position[2]};
   if (light.range > 0 && distance_to_box(position, b.low, b.high) > light.range * (1 + kMargin)) {
     return false;  // w = 0 at every pixel
   }
+  if (light.type == LightType::spot && outside_cone(b, light, position)) return false;
   return !behind_every_surface(b, position);  // else cos(theta_n) < 0 at every pixel
 }
 
 // Largest direct (diffuse + specular) contribution of a light to a pixel of the tile,
-// per channel: I_m (kd + ks) w, with w the range falloff at the tile's nearest point.
+// per channel: I_m (kd + ks) w a, with the range falloff w and the attenuation a at the
+// tile's nearest point (the cone factor is at most 1).
 std::array<double, 3> largest_contribution(const TileBounds& b, const Light& light,
                                            const Vec3d& position) {
   double falloff = 1;
+  if (light.type == LightType::directional) {
+    return {light.intensity[0] * b.direct_high[0], light.intensity[1] * b.direct_high[1],
+            light.intensity[2] * b.direct_high[2]};
+  }
+  const double nearest = distance_to_box(position, b.low, b.high);
   if (light.range > 0) {
-    const double q = distance_to_box(position, b.low, b.high) / light.range;
+    const double q = nearest / light.range;
     const double w = std::clamp(1 - q * q * q * q, 0.0, 1.0);
     falloff = w * w;
+  }
+  if (light.has_attenuation()) {
+    const std::array<float, 3>& a = light.attenuation;
+    falloff /= double(a[0]) + double(a[1]) * nearest + double(a[2]) * nearest * nearest;
   }
   return {light.intensity[0] * b.direct_high[0] * falloff,
           light.intensity[1] * b.direct_high[1] * falloff,
@@ -385,8 +436,10 @@ TileLights build_tile_lights(const GBuffer& gbuffer, const std::vector<Light>& l
     ++tile_shift;
   }
   if (culling == Culling::automatic) {
-    const bool ranged = std::any_of(lights.begin(), lights.end(),
-                                    [](const Light& light) { return light.range > 0; });
+    // Ranges and cones leave most tiles to few lights: culling them always pays.
+    const bool ranged = std::any_of(lights.begin(), lights.end(), [](const Light& light) {
+      return light.range > 0 || light.type == LightType::spot;
+    });
     const bool pays =
         ranged || tolerance > 0 || back_face_culling_pays(gbuffer, lights, materials, tile_shift);
     culling = pays ? Culling::always : Culling::never;
