@@ -19,7 +19,7 @@ build=$work/build
 
 # The tests a mutation runs: the suites that check results against the C++ double model,
 # closed forms, the stress cases, culling and the error measure.
-model_tests='*ClosedForm*:*AgainstReference*:*Stress*:Culling*:*Degenerate*:CompareImages*:*ZeroCopy*'
+model_tests='*ClosedForm*:*AgainstReference*:*Stress*:Culling*:*Degenerate*:CompareImages*:*ZeroCopy*:*LightTypes*'
 
 # name | file | original text | mutated text | test filter (default: model_tests)
 mutations=(
@@ -38,6 +38,13 @@ mutations=(
   "light blocks not summed (only the last block counts)|kernels/phong.cl|diffuse_sum_r += block_diffuse_r;|diffuse_sum_r = block_diffuse_r;|"
   "intensity scaling exponent off by one|host/shading/context.cpp|std::ldexp(double(light.intensity[c]), -packed.intensity_exponent)|std::ldexp(double(light.intensity[c]), -packed.intensity_exponent - 1)|"
   "lobe rescue never taken (fp64 and float-float)|kernels/phong.cl|if (any_lane(needs_double)) {|if (false && any_lane(needs_double)) {|*Stress*:*ClosedForm*"
+  "spot cone factor t instead of t^2|kernels/phong.cl|factor *= t * t;|factor *= t;|"
+  "spot cone rescue never taken|kernels/phong.cl|if (any_lane(needs_exact)) {|if (false && any_lane(needs_exact)) {|*Stress*"
+  "directional light shining the wrong way|kernels/phong.cl|const real light_x = directional ? -light[0] : light[0];|const real light_x = directional ? light[0] : light[0];|"
+  "attenuation's l and q swapped|kernels/phong.cl|fma(fma((realv)shape[8], distance, (realv)shape[7]), distance,|fma(fma((realv)shape[7], distance, (realv)shape[8]), distance,|"
+  "spot culled where its cone still reaches the tile|host/shading/culling.cpp|return std::cos(outer) * across - std::sin(outer) * along > radius;|return std::cos(outer) * across - std::sin(outer) * along > -radius;|"
+  "composed colour passes ignored|host/shading/context.cpp|plane[i] = (*plane_of(passes[std::size_t(m)]))[i];|plane[i] = 1.0f;|"
+  "negative colour-pass values not background|kernels/phong.cl|geometry &= isfinite(factors[c]) & (factors[c] >= 0);|geometry &= isfinite(factors[c]);|"
   "error measure with a floor of 1e-3 instead of 1e-6|host/shading/compare.cpp|const double floor = 1e-6 * largest;|const double floor = 1e-3 * largest;|"
 )
 

@@ -123,6 +123,67 @@ StressCase tilted_grazing_case(double cosine) {
   return c;
 }
 
+// Two spot lights at height 3 over the sheet z = 0 (normal +z), their axes tilted from
+// straight down so that every component of l and of the axis carries rounding. Pixels
+// where the rays at chosen angles from the axis meet the sheet: a quarter on the outer
+// cone's edge itself (`on_edge`), half where the cone's t is log-uniform in [1e-4, 1]
+// (where a small error of t is a large one of s = t^2), the rest at angles uniform in
+// [0, 2 outer]. Materials with every coefficient, or only diffuse (`diffuse_only`: the
+// cone factor is then the whole pixel).
+StressCase spot_case(float inner, float outer, bool on_edge, bool diffuse_only) {
+  StressCase c = base_case(13);
+  c.scene.lights.clear();
+  const Vec3 light_positions[2] = {{0, 0, 3}, {0.5f, -0.25f, 3}};
+  const Vec3 axes[2] = {{0.3f, -0.2f, -1}, {-0.15f, 0.35f, -1}};
+  for (int k = 0; k < 2; ++k) {
+    Light light{light_positions[k], {0.3f, 0.2f, 0.1f}, 0};
+    light.type = LightType::spot;
+    light.direction = axes[k];
+    light.inner_cone_angle = inner;
+    light.outer_cone_angle = outer;
+    c.scene.lights.push_back(light);
+  }
+  const double cos_outer = std::cos(double(outer)), cos_inner = std::cos(double(inner));
+  const double width = std::max(1e-3, cos_inner - cos_outer);
+  std::mt19937 rng(13);
+  for (std::size_t i = 0; i < c.gbuffer.pixel_count(); ++i) {
+    const int k = int(i % 2);
+    double angle;
+    if (on_edge && i % 4 < 2) {
+      angle = outer;
+    } else if (i % 4 < 3 || !on_edge) {
+      const double t = std::pow(10.0, -4.0 * uniform(rng, 0, 1));
+      angle = std::acos(std::min(1.0, cos_outer + t * width));
+    } else {
+      angle = uniform(rng, 0, 2) * double(outer);
+    }
+    // The ray at `angle` from the axis, turned about it by a random angle.
+    double a[3] = {axes[k][0], axes[k][1], axes[k][2]};
+    const double a_length = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    for (double& value : a) value /= a_length;
+    double u[3] = {a[1], -a[0], 0};  // a x (0, 0, 1), unit
+    const double u_length = std::hypot(u[0], u[1]);
+    for (double& value : u) value /= u_length;
+    const double w[3] = {a[1] * u[2] - a[2] * u[1], a[2] * u[0] - a[0] * u[2],
+                         a[0] * u[1] - a[1] * u[0]};
+    const double turn = uniform(rng, 0, 6.2831853f);
+    double ray[3];
+    for (int axis = 0; axis < 3; ++axis) {
+      ray[axis] = std::cos(angle) * a[axis] +
+                  std::sin(angle) * (std::cos(turn) * u[axis] + std::sin(turn) * w[axis]);
+    }
+    const double along = -double(light_positions[k][2]) / ray[2];  // to z = 0
+    c.gbuffer.set_pixel(i,
+                        {float(light_positions[k][0] + along * ray[0]),
+                         float(light_positions[k][1] + along * ray[1]), 0},
+                        {0, 0, 1}, int32_t(i % 4));
+  }
+  if (diffuse_only) {
+    for (Material& m : c.scene.materials) m.ambient = m.specular = {0, 0, 0};
+  }
+  return c;
+}
+
 }  // namespace
 
 double mode_error_bound(Mode mode) {
@@ -288,6 +349,93 @@ std::vector<StressCase> stress_cases() {
       }
     }
     add(std::move(c), "background", "NaN, Inf, zero normals, negative materials");
+  }
+
+  // Light types, attenuation and colour passes (docs/model.md).
+  add(spot_case(0.2f, 0.5f, true, false), "spot", "cone edge exactly on pixels");
+  add(spot_case(0.2f, 0.5f, true, true), "spot", "cone edge on pixels, diffuse only");
+  add(spot_case(std::nextafter(0.5f - 1e-7f, 1.0f), 0.5f, false, true), "spot",
+      "inner == outer - 1e-7, diffuse only");
+  add(spot_case(0, 1e-4f, false, true), "spot", "cone of 1e-4 rad, diffuse only");
+  {
+    // Spots whose axes lie parallel to the sheet: the cone meets it at grazing angles.
+    StressCase c = spot_case(0.3f, 1.2f, false, false);
+    for (Light& light : c.scene.lights) {
+      light.position[2] = 0.5f;
+      light.direction = {1, 0.25f, 0};
+    }
+    add(std::move(c), "spot", "axes parallel to the surface");
+  }
+  {
+    StressCase c = base_case(14);
+    c.gbuffer = GBuffer(16, 16);
+    StressCase source = base_case(14);
+    for (std::size_t i = 0; i < c.gbuffer.pixel_count(); ++i) {
+      c.gbuffer.set_pixel(
+          i,
+          {source.gbuffer.position_x[i], source.gbuffer.position_y[i],
+           source.gbuffer.position_z[i]},
+          {source.gbuffer.normal_x[i], source.gbuffer.normal_y[i], source.gbuffer.normal_z[i]},
+          int32_t(i % 4));
+    }
+    std::mt19937 rng(14);
+    c.scene.lights.clear();
+    for (int m = 0; m < 65536; ++m) {
+      const float power = 3.0f / 65536;
+      Light light{{uniform(rng, -4, 4), uniform(rng, -4, 4), uniform(rng, 0.5f, 5)},
+                  {power * uniform(rng, 0, 1), power * uniform(rng, 0, 1), power * uniform(rng, 0, 1)}};
+      light.type = LightType::spot;
+      light.direction = {uniform(rng, -1, 1), uniform(rng, -1, 1), -1};
+      light.outer_cone_angle = uniform(rng, 0.1f, 1.5f);
+      light.inner_cone_angle = light.outer_cone_angle * uniform(rng, 0, 0.9f);
+      c.scene.lights.push_back(light);
+    }
+    add(std::move(c), "spot", "65,536 spot lights");
+  }
+  for (double cosine : {0.0, 1e-6}) {
+    // Directional lights at elevation asin(cosine) over a sheet: 0 is exactly in the
+    // tangent plane.
+    StressCase c = grazing_case(0);
+    c.scene.lights.clear();
+    for (int m = 0; m < 4; ++m) {
+      const double angle = m * 1.5707963;
+      Light light{{0, 0, 0}, {0.3f, 0.2f, 0.1f}};
+      light.type = LightType::directional;
+      light.direction = {float(-std::cos(angle)), float(-std::sin(angle)), float(-cosine)};
+      c.scene.lights.push_back(light);
+    }
+    c.scene.lights.push_back(c.scene.lights.front());
+    c.scene.lights.back().direction = {0.1f, 0.2f, -1};  // and one from above
+    add(std::move(c), "directional",
+        cosine == 0 ? "exactly in the tangent plane" : "1e-6 above the tangent plane");
+  }
+  for (const std::array<float, 3>& attenuation :
+       {std::array<float, 3>{0, 0, 1e30f}, std::array<float, 3>{1e-30f, 0, 0},
+        std::array<float, 3>{0, 1e-30f, 0}}) {
+    StressCase c = base_case(15);
+    for (Light& light : c.scene.lights) light.attenuation = attenuation;
+    c.scene.lights.front().attenuation = {1, 0, 0};  // one unattenuated light
+    char name[64];
+    std::snprintf(name, sizeof name, "attenuation [%g, %g, %g]", double(attenuation[0]),
+                  double(attenuation[1]), double(attenuation[2]));
+    add(std::move(c), "attenuation", name);
+  }
+  for (float value : {0.0f, 1e-30f, 1e30f}) {
+    // Every coefficient times a pass of `value` on half the pixels (1 on the others).
+    StressCase c = base_case(16);
+    for (const char* pass : {"Emit", "DiffCol", "GlossCol"}) {
+      GBuffer::ColourPass& planes = c.gbuffer.colour_passes[pass];
+      for (std::vector<float>* plane : {&planes.r, &planes.g, &planes.b}) {
+        plane->assign(c.gbuffer.pixel_count(), 1.0f);
+        for (std::size_t i = 0; i < plane->size(); i += 2) (*plane)[i] = value;
+      }
+    }
+    for (Material& m : c.scene.materials) {
+      m.ambient_pass = "Emit";
+      m.diffuse_pass = "DiffCol";
+      m.specular_pass = "GlossCol";
+    }
+    add(std::move(c), "colour pass", exponent_name("pass values", double(value)));
   }
   return cases;
 }
