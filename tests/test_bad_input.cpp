@@ -195,6 +195,43 @@ TEST_F(BadInput, MaterialIndexOutOfRange) {
   expect_refused(render(path("g.exr"), path("few.json")), "g.exr", "but the scene has 2 materials");
 }
 
+TEST_F(BadInput, MissingColourPass) {
+  write_scene("passes.json", [](json& s) { s["materials"][1]["diffuse_pass"] = "DiffCol"; });
+  expect_refused(render(path("g.exr"), path("passes.json")), "g.exr",
+                 "no colour pass 'DiffCol' (channels DiffCol.R/G/B or <layer>.DiffCol.R/G/B)");
+}
+
+TEST_F(BadInput, BadLightTypeValuesNameTheLightAndTheKey) {
+  const std::pair<std::function<void(json&)>, const char*> cases[] = {
+      {[](json& s) {
+         s["lights"][0] = {{"type", "directional"}, {"direction", {0, 0, 0}}, {"intensity", {1, 1, 1}}};
+       },
+       "lights[0].direction must not be zero"},
+      {[](json& s) {
+         s["lights"][0]["type"] = "directional";  // keeps its position
+         s["lights"][0]["direction"] = {0, -1, 0};
+       },
+       "lights[0].position is not allowed on a directional light"},
+      {[](json& s) {
+         s["lights"][0]["type"] = "spot";
+         s["lights"][0]["direction"] = {0, -1, 0};
+         s["lights"][0]["inner_cone_angle"] = 0.6;
+         s["lights"][0]["outer_cone_angle"] = 0.5;
+       },
+       "lights[0].outer_cone_angle must be greater than inner_cone_angle"},
+      {[](json& s) { s["lights"][0]["attenuation"] = {0, 0, 0}; },
+       "lights[0].attenuation must not be all 0"},
+      {[](json& s) { s["lights"][0]["attenuation"] = {1, -0.5, 0}; },
+       "lights[0].attenuation must be >= 0"},
+  };
+  int k = 0;
+  for (const auto& [edit, problem] : cases) {
+    const std::string name = "light" + std::to_string(k++) + ".json";
+    write_scene(name, edit);
+    expect_refused(render(path("g.exr"), path(name)), name, problem);
+  }
+}
+
 TEST_F(BadInput, GBufferBeyondMaxPixels) {
   expect_refused(render(path("g.exr"), path("s.json")) + " --max-pixels 1000", "g.exr",
                  "64 x 30 is 1920 pixels, more than the limit of 1000 (max pixels)");

@@ -516,6 +516,47 @@ TEST_F(IoTest, GBufferBlenderMultilayer) {
   EXPECT_TRUE(g.material.empty());
 }
 
+TEST_F(IoTest, GBufferBlenderMaterialIndexAndColourPasses) {
+  // Blender's Material Index, Diffuse Color and Glossy Color passes (pixel-interleaved,
+  // channels in Blender's alphabetical order); IndexMA is the material index when there is
+  // no "material" channel, and only the colour passes asked for are read.
+  const std::vector<std::string> channels = {
+      "ViewLayer.DiffCol.B",  "ViewLayer.DiffCol.G",  "ViewLayer.DiffCol.R",
+      "ViewLayer.GlossCol.B", "ViewLayer.GlossCol.G", "ViewLayer.GlossCol.R",
+      "ViewLayer.IndexMA.X",  "ViewLayer.Normal.X",   "ViewLayer.Normal.Y",
+      "ViewLayer.Normal.Z",   "ViewLayer.Position.X", "ViewLayer.Position.Y",
+      "ViewLayer.Position.Z"};
+  std::vector<float> pixels;
+  for (int i = 0; i < 4; ++i) {
+    const float f = float(i);
+    const std::vector<float> px = {0.3f + f, 0.2f + f, 0.1f + f, 0.6f, 0.5f, 0.4f, float(i % 3),
+                                   0, 0, 1, f, 0, 0};
+    pixels.insert(pixels.end(), px.begin(), px.end());
+  }
+  write_exr(path("blender.exr"), 2, 2, channels, pixels);
+
+  const phongcl::GBuffer g = phongcl::load_gbuffer(path("blender.exr"), {}, {"DiffCol"});
+  EXPECT_EQ(g.material, (std::vector<int32_t>{0, 1, 2, 0}));
+  ASSERT_EQ(g.colour_passes.size(), 1u);  // GlossCol was not asked for
+  const phongcl::GBuffer::ColourPass& diffuse = g.colour_passes.at("DiffCol");
+  EXPECT_EQ(diffuse.r, (std::vector<float>{0.1f, 1.1f, 2.1f, 3.1f}));
+  EXPECT_EQ(diffuse.g, (std::vector<float>{0.2f, 1.2f, 2.2f, 3.2f}));
+  EXPECT_EQ(diffuse.b, (std::vector<float>{0.3f, 1.3f, 2.3f, 3.3f}));
+  const phongcl::GBuffer both =
+      phongcl::load_gbuffer(path("blender.exr"), {}, {"DiffCol", "GlossCol"});
+  EXPECT_EQ(both.colour_passes.at("GlossCol").r, (std::vector<float>(4, 0.4f)));
+
+  expect_error([&] { phongcl::load_gbuffer(path("blender.exr"), {}, {"Emit"}); },
+               "blender.exr: ", "no colour pass 'Emit' (channels Emit.R/G/B or <layer>.Emit.R/G/B)");
+
+  // save_gbuffer writes the passes, and they read back.
+  phongcl::save_gbuffer(both, path("again.exr"));
+  const phongcl::GBuffer again =
+      phongcl::load_gbuffer(path("again.exr"), {}, {"DiffCol", "GlossCol"});
+  EXPECT_EQ(again.colour_passes.at("DiffCol").g, diffuse.g);
+  EXPECT_EQ(again.material, g.material);
+}
+
 TEST_F(IoTest, GBufferMultiPart) {
   // Part 0 holds only colour; the geometry is in part 1.
   const std::string file = path("parts.exr");

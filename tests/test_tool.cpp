@@ -94,6 +94,26 @@ TEST_F(Tool, DemoWritesAPngAndItsInputs) {
   EXPECT_EQ(read_file(path("demo.png")), read_file(path("again.png")));
 }
 
+TEST_F(Tool, LightTypeDemosRenderAgainFromTheirFilesWithTheirColourPasses) {
+  for (const char* type : {"directional", "spot", "point"}) {
+    const std::string name = std::string("light_") + type;
+    const ToolRun result = run("demo --light-type " + std::string(type) + " --out " +
+                               path(name + ".png") + " --gbuffer-out " + path(name + "_g.exr") +
+                               " --scene-out " + path(name + "_s.json"));
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    // The G-buffer holds the DiffCol and GlossCol passes the scene names; render reads them.
+    const ToolRun again =
+        run(render_args(path(name + "_g.exr"), path(name + "_s.json"), name + "_again.png"));
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    EXPECT_EQ(read_file(path(name + ".png")), read_file(path(name + "_again.png"))) << type;
+    const Scene scene = load_scene(path(name + "_s.json"));
+    EXPECT_EQ(colour_passes_used(scene), (std::vector<std::string>{"DiffCol", "GlossCol"}));
+    EXPECT_EQ(scene.lights.front().type, std::string(type) == "directional" ? LightType::directional
+                                         : std::string(type) == "spot"      ? LightType::spot
+                                                                            : LightType::point);
+  }
+}
+
 TEST_F(Tool, BenchJsonHasTheSpecFieldsAndMeasuresTheError) {
   const ToolRun result = run("bench --synthetic 64x48 --lights 8 --repeat 2 --json");
   ASSERT_EQ(result.exit_code, 0) << result.err;

@@ -100,6 +100,12 @@ void save_light_count_heat_map(const phongcl::Image& image, const std::string& o
       out.c_str(), double(most) / 3, 2 * double(most) / 3, double(most));
 }
 
+phongcl::LightType parse_light_type(const std::string& name) {
+  if (name == "directional") return phongcl::LightType::directional;
+  if (name == "spot") return phongcl::LightType::spot;
+  return phongcl::LightType::point;  // CLI11 has checked the name
+}
+
 bool has_extension(const std::string& path, const std::string& extension) {
   std::string actual = std::filesystem::path(path).extension().string();
   std::transform(actual.begin(), actual.end(), actual.begin(),
@@ -264,6 +270,10 @@ int main(int argc, char** argv) {
   std::string demo_gbuffer_out, demo_scene_out;
   demo->add_option("--gbuffer-out", demo_gbuffer_out, "also write the demo's G-buffer (EXR)");
   demo->add_option("--scene-out", demo_scene_out, "also write the demo's scene (JSON)");
+  std::string demo_light_type;
+  demo->add_option("--light-type", demo_light_type,
+                   "instead, the light-type figure: directional, spot or point")
+      ->check(CLI::IsMember({"directional", "spot", "point"}));
 
   CLI::App* render = app.add_subcommand("render", "shade a G-buffer with a scene");
   std::string gbuffer_path, scene_path, render_out;
@@ -316,6 +326,16 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   bench->add_option("--floor", floor_size, "side of the synthetic scene's floor")
       ->check(CLI::PositiveNumber);
+  std::string light_type = "point";
+  bench->add_option("--light-type", light_type, "type of the synthetic lights")
+      ->check(CLI::IsMember({"point", "directional", "spot"}))
+      ->capture_default_str();
+  std::vector<float> attenuation;
+  bench->add_option("--attenuation", attenuation, "C L Q: attenuation of the synthetic lights")
+      ->expected(3);
+  bool colour_passes = false;
+  bench->add_flag("--colour-passes", colour_passes,
+                  "give the synthetic G-buffer DiffCol and GlossCol passes the material names");
   bench->add_option("--tolerance", tolerance, "as for render: skip provably negligible work")
       ->check(CLI::Range(0.0, 1.0));
   bench->add_option("--mode", mode_name, "reference, precise or fast");
@@ -382,7 +402,9 @@ int main(int argc, char** argv) {
     save_options.exposure = exposure;
 
     if (demo->parsed()) {
-      const phongcl::SceneAndGBuffer input = phongcl::make_demo();
+      const phongcl::SceneAndGBuffer input =
+          demo_light_type.empty() ? phongcl::make_demo()
+                                  : phongcl::make_light_demo(parse_light_type(demo_light_type));
       phongcl::Context context = open_context(device);
       phongcl::save_image(context.shade(input.gbuffer, input.scene, mode), demo_out, save_options);
       std::printf("wrote %s\n", demo_out.c_str());
@@ -438,7 +460,8 @@ int main(int argc, char** argv) {
       check_output_is_not_input(render_out, {gbuffer_path, scene_path});
       const Clock::time_point load_start = Clock::now();
       const phongcl::Scene scene = phongcl::load_scene(scene_path, limits);
-      const phongcl::GBuffer gbuffer = phongcl::load_gbuffer(gbuffer_path, limits);
+      const phongcl::GBuffer gbuffer =
+          phongcl::load_gbuffer(gbuffer_path, limits, phongcl::colour_passes_used(scene));
       const double seconds_load = seconds_since(load_start);
       const phongcl::Image image = devices.shade(gbuffer, scene, options);
       const Clock::time_point save_start = Clock::now();
@@ -461,6 +484,9 @@ int main(int argc, char** argv) {
         options.shininess = shininess;
         options.light_range = light_range;
         options.floor_size = floor_size;
+        options.light_type = parse_light_type(light_type);
+        if (!attenuation.empty()) options.attenuation = {attenuation[0], attenuation[1], attenuation[2]};
+        options.colour_passes = colour_passes;
         phongcl::SceneAndGBuffer made = phongcl::make_synthetic(options);
         input = {std::move(made.gbuffer), std::move(made.scene), "synthetic " + synthetic};
       } else {
@@ -468,7 +494,8 @@ int main(int argc, char** argv) {
           throw phongcl::Error("bench: give --gbuffer and --scene, or --synthetic WxH");
         }
         input.scene = phongcl::load_scene(scene_path, limits);
-        input.gbuffer = phongcl::load_gbuffer(gbuffer_path, limits);
+        input.gbuffer =
+            phongcl::load_gbuffer(gbuffer_path, limits, phongcl::colour_passes_used(input.scene));
         input.name = gbuffer_path;
       }
       phongcl::Context context = open_context(device);

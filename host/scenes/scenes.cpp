@@ -128,17 +128,33 @@ SceneAndGBuffer make_synthetic(const SyntheticOptions& options) {
 
   std::mt19937 rng(options.seed);
   const bool ranged = options.light_range > 0;
+  const bool local = ranged || options.light_type == LightType::spot;
   for (int m = 0; m < options.light_count; ++m) {
     Light light;
+    light.type = options.light_type;
     light.position = {(uniform(rng) - 0.5f) * size,
-                      ranged ? 0.3f + 2.0f * uniform(rng) : 1.0f + uniform(rng) * size / 3,
+                      local ? 0.3f + 2.0f * uniform(rng) : 1.0f + uniform(rng) * size / 3,
                       (uniform(rng) - 0.5f) * size};
-    // Unlimited lights share a total intensity of about 2; ranged ones are local.
-    const float power = ranged ? 0.6f : 2.0f / float(std::max(options.light_count, 1));
+    // Unlimited lights share a total intensity of about 2; ranged ones and spots are local.
+    const float power = local ? 0.6f : 2.0f / float(std::max(options.light_count, 1));
     light.intensity = {power * (0.5f + uniform(rng)), power * (0.5f + uniform(rng)),
                        power * (0.5f + uniform(rng))};
     if (ranged) light.range = options.light_range * (1.0f + 2.0f * uniform(rng)) / 3.0f;
+    if (light.type == LightType::directional) {
+      light.direction = {-light.position[0], -light.position[1], -light.position[2]};
+    } else {
+      light.attenuation = options.attenuation;
+    }
+    if (light.type == LightType::spot) {
+      light.direction = {0.6f * (uniform(rng) - 0.5f), -1, 0.6f * (uniform(rng) - 0.5f)};
+      light.outer_cone_angle = options.spot_angle;
+      light.inner_cone_angle = 0.7f * options.spot_angle;
+    }
     scene.lights.push_back(light);
+  }
+  if (options.colour_passes) {
+    scene.materials[0].diffuse_pass = "DiffCol";
+    scene.materials[0].specular_pass = "GlossCol";
   }
 
   // A 5 x 5 grid of spheres resting on the floor.
@@ -175,7 +191,66 @@ SceneAndGBuffer make_synthetic(const SyntheticOptions& options) {
         }
         return best;
       });
+  if (options.colour_passes) {
+    // Checkers of 1 x 1 on the floor (white and terracotta), the spheres pale blue; a
+    // glossy pass a little weaker on the floor.
+    GBuffer& g = synthetic.gbuffer;
+    GBuffer::ColourPass& diffuse = g.colour_passes["DiffCol"];
+    GBuffer::ColourPass& gloss = g.colour_passes["GlossCol"];
+    for (GBuffer::ColourPass* pass : {&diffuse, &gloss}) {
+      for (std::vector<float>* plane : {&pass->r, &pass->g, &pass->b}) plane->assign(g.pixel_count(), 1);
+    }
+    for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+      const bool on_floor = g.position_y[i] == 0;
+      const bool dark = (int(std::floor(g.position_x[i])) + int(std::floor(g.position_z[i]))) % 2 != 0;
+      const Rgb colour = !on_floor ? Rgb{0.6f, 0.8f, 1.0f} : dark ? Rgb{0.9f, 0.35f, 0.2f} : Rgb{1, 1, 1};
+      diffuse.r[i] = colour[0];
+      diffuse.g[i] = colour[1];
+      diffuse.b[i] = colour[2];
+      if (on_floor) gloss.r[i] = gloss.g[i] = gloss.b[i] = 0.4f;
+    }
+  }
   return synthetic;
+}
+
+SceneAndGBuffer make_light_demo(LightType type, int width, int height) {
+  SyntheticOptions options;
+  options.width = width;
+  options.height = height;
+  options.light_count = 0;
+  options.floor_size = 10;
+  options.shininess = 32;
+  options.colour_passes = true;
+  SceneAndGBuffer demo = make_synthetic(options);
+  Scene& scene = demo.scene;
+  scene.background = {0.02f, 0.02f, 0.03f};
+  // The ambient part is ka times the sum of every light's intensity: kept dim.
+  scene.materials[0].ambient = {0.003f, 0.003f, 0.003f};
+  if (type == LightType::directional) {
+    Light sun{{0, 0, 0}, {1.0f, 0.92f, 0.8f}};
+    sun.type = LightType::directional;
+    sun.direction = {-0.6f, -0.5f, -0.4f};
+    scene.lights = {sun};
+  } else if (type == LightType::spot) {
+    const Rgb colours[3] = {{2.5f, 0.6f, 0.3f}, {0.3f, 1.2f, 2.5f}, {1.8f, 1.8f, 1.6f}};
+    const Vec3 targets[3] = {{-2.5f, 0, 1}, {2.5f, 0, 1}, {0, 0, -2}};
+    for (int k = 0; k < 3; ++k) {
+      Light light{{targets[k][0] * 0.6f, 4, targets[k][2] + 1}, colours[k]};
+      light.type = LightType::spot;
+      light.direction = sub(targets[k], light.position);
+      light.inner_cone_angle = 0.25f;
+      light.outer_cone_angle = 0.38f;
+      light.attenuation = {0.5f, 0, 0.03f};
+      scene.lights.push_back(light);
+    }
+  } else {
+    for (const Vec3& position : {Vec3{-1, 0.7f, 1}, Vec3{3, 0.9f, -1}}) {  // between spheres
+      Light light{position, {1.2f, 1.05f, 0.85f}};
+      light.attenuation = {0, 0, 1};  // the inverse-square law
+      scene.lights.push_back(light);
+    }
+  }
+  return demo;
 }
 
 }  // namespace phongcl

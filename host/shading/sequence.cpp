@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cstdio>
 #include <future>
 #include <memory>
@@ -66,8 +67,16 @@ class FrameLoader {
       scene_ = std::make_shared<const Scene>(
           load_scene(frame_path(sequence_.scene_pattern, frame), sequence_.limits));
     }
-    if (!gbuffer_ || gbuffer_per_frame_) {
-      gbuffer_ = std::make_shared<const GBuffer>(load_gbuffer(gbuffer_path, sequence_.limits));
+    // Only the colour passes the scene names are read: a G-buffer read once is read again
+    // if a later frame's scene names one it does not hold.
+    const std::vector<std::string> passes = colour_passes_used(*scene_);
+    const bool passes_missing =
+        gbuffer_ && std::any_of(passes.begin(), passes.end(), [&](const std::string& pass) {
+          return gbuffer_->colour_passes.count(pass) == 0;
+        });
+    if (!gbuffer_ || gbuffer_per_frame_ || passes_missing) {
+      gbuffer_ =
+          std::make_shared<const GBuffer>(load_gbuffer(gbuffer_path, sequence_.limits, passes));
     }
     return {gbuffer_, scene_};
   }

@@ -17,8 +17,8 @@ struct SceneAndGBuffer {
 // row with shininess 0, 1, 4, 16, 64 and 256, so the highlight visibly tightens.
 PHONGCL_API SceneAndGBuffer make_demo(int width = 1200, int height = 560);
 
-// Spheres on a ground plane seen by a perspective camera, lit by `light_count` point
-// lights placed pseudo-randomly from `seed` above the floor; one material.
+// Spheres on a ground plane seen by a perspective camera, lit by `light_count` lights
+// placed pseudo-randomly from `seed` above the floor; one material.
 struct SyntheticOptions {
   int width = 512;
   int height = 512;
@@ -27,7 +27,20 @@ struct SyntheticOptions {
   float shininess = 24.5f;
   float floor_size = 20;  // the floor spans [-floor_size/2, floor_size/2]^2 at y = 0
   float light_range = 0;  // > 0: every light gets a range in [light_range/3, light_range]
+  // Directional lights come from above at random angles; spot lights hang low over the
+  // floor (like ranged lights), pointing down within 0.3 rad, with an outer cone angle
+  // of spot_angle and an inner one of 0.7 times it.
+  LightType light_type = LightType::point;
+  float spot_angle = 0.6f;
+  std::array<float, 3> attenuation{1, 0, 0};  // for point and spot lights
+  // A checkered "DiffCol" and a flat "GlossCol" pass that the material names.
+  bool colour_passes = false;
 };
 PHONGCL_API SceneAndGBuffer make_synthetic(const SyntheticOptions& options);
+
+// The light types on the synthetic floor (docs/model.md): `directional` a low sun,
+// `spot` three coloured spot cones, `point` two point lights with inverse-square
+// attenuation; the floor is checkered by a DiffCol colour pass.
+PHONGCL_API SceneAndGBuffer make_light_demo(LightType type, int width = 800, int height = 500);
 
 }  // namespace phongcl
