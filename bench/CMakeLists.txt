@@ -89,3 +89,13 @@ add_executable(phongcl_skips phongcl_skips.cpp)
 target_compile_options(phongcl_skips PRIVATE ${PHONGCL_WARNINGS})
 target_link_libraries(phongcl_skips
   PRIVATE phongcl_bench_support phongcl_baselines CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_executable(phongcl_light_types phongcl_light_types.cpp)
+target_compile_options(phongcl_light_types PRIVATE ${PHONGCL_WARNINGS})
+target_link_libraries(phongcl_light_types PRIVATE phongcl CLI11::CLI11 nlohmann_json::nlohmann_json)
+if(PHONGCL_BUILD_TESTS)
+  add_test(NAME bench.light_types_smoke
+    COMMAND phongcl_light_types --size 64 --lights 4 --repeat 1
+            --out ${CMAKE_CURRENT_BINARY_DIR}/light_types_smoke.json)
+  set_tests_properties(bench.light_types_smoke PROPERTIES TIMEOUT 120)
+endif()

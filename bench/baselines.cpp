@@ -100,10 +100,37 @@ struct LightWeights {
   float diffuse, specular;  // of the light's intensity in the diffuse and specular sums
 };
 
+// What a light's type adds, worked out once per light: the spot's unit axis and cone,
+// the attenuation.
+struct LightShape {
+  bool directional = false, spot = false, attenuated = false;
+  float axis[3] = {0, 0, 0};
+  float cos_outer = 0, cone_scale = 1;
+  float attenuation[3] = {1, 0, 0};
+};
+
+inline LightShape shape_of(const Light& light) {
+  LightShape shape;
+  shape.directional = light.type == LightType::directional;
+  shape.spot = light.type == LightType::spot;
+  shape.attenuated = !shape.directional && light.has_attenuation();
+  const float length = std::sqrt(light.direction[0] * light.direction[0] +
+                                 light.direction[1] * light.direction[1] +
+                                 light.direction[2] * light.direction[2]);
+  for (int c = 0; c < 3; ++c) {
+    shape.axis[c] = light.direction[c] / length;
+    shape.attenuation[c] = light.attenuation[c];
+  }
+  shape.cos_outer = std::cos(light.outer_cone_angle);
+  shape.cone_scale = 1 / std::max(1e-3f, std::cos(light.inner_cone_angle) - shape.cos_outer);
+  return shape;
+}
+
 // The light-dependent part of docs/model.md for one pixel and one light.
-inline LightWeights light_weights(const Surface& s, const Light& light) {
-  const float dx = light.position[0] - s.px, dy = light.position[1] - s.py,
-              dz = light.position[2] - s.pz;
+inline LightWeights light_weights(const Surface& s, const Light& light, const LightShape& shape) {
+  const float dx = shape.directional ? -shape.axis[0] : light.position[0] - s.px;
+  const float dy = shape.directional ? -shape.axis[1] : light.position[1] - s.py;
+  const float dz = shape.directional ? -shape.axis[2] : light.position[2] - s.pz;
   const float distance_squared = dx * dx + dy * dy + dz * dz;
   // A light at the point has no direction: cn = 0 leaves it unlit.
   const float inv_distance = distance_squared > 0 ? 1.0f / std::sqrt(distance_squared) : 0.0f;
@@ -118,7 +145,20 @@ inline LightWeights light_weights(const Surface& s, const Light& light) {
     const float w = std::clamp(1 - q * q * q * q, 0.0f, 1.0f);
     falloff = w * w;
   }
+  if (shape.attenuated) {
+    const float d = distance_squared * inv_distance;
+    falloff /= shape.attenuation[0] + d * (shape.attenuation[1] + d * shape.attenuation[2]);
+  }
+  if (shape.spot) {
+    const float cd = -(shape.axis[0] * lx + shape.axis[1] * ly + shape.axis[2] * lz);
+    const float t = std::clamp((cd - shape.cos_outer) * shape.cone_scale, 0.0f, 1.0f);
+    falloff *= t * t;
+  }
   return {cn > 0 ? cn * falloff : 0.0f, cn > 0 ? lobe * falloff : 0.0f};
+}
+
+inline LightWeights light_weights(const Surface& s, const Light& light) {
+  return light_weights(s, light, shape_of(light));
 }
 
 // Sums over lights of weight * intensity, per channel.
@@ -218,10 +258,12 @@ void shade_baseline_openmp_simd(const GBuffer& gbuffer, const Scene& scene, Imag
       continue;
     }
     for (const Light& light : scene.lights) {
+      const LightShape shape = shape_of(light);
 #pragma omp simd
       for (std::size_t j = 0; j < count; ++j) {
         const LightWeights w = light_weights(
-            {px[j], py[j], pz[j], nx[j], ny[j], nz[j], vx[j], vy[j], vz[j], alpha[j]}, light);
+            {px[j], py[j], pz[j], nx[j], ny[j], nz[j], vx[j], vy[j], vz[j], alpha[j]}, light,
+            shape);
         for (int c = 0; c < 3; ++c) {
           diffuse[c][j] += w.diffuse * light.intensity[c];
           specular[c][j] += w.specular * light.intensity[c];

@@ -3,7 +3,8 @@
 //  - the same scene with and without specular (ks = 0 evaluates no lobe), precise;
 //  - 4,096 ranged lights over a 50 x 50 floor: tiled culling against the plain C++
 //    OpenMP loop evaluating every pixel-light pair;
-//  - the ranged scene with tolerance skips, their speed-up and actual error.
+//  - the ranged scene with tolerance skips, their speed-up and actual error;
+//  - 4,096 spot lights hanging low over the same floor: culling by cone against brute force.
 // Errors are against mode reference (which culls exactly too) and, for the ranged scene,
 // against the brute-force baseline, which culls nothing: a wrongly culled light would
 // show there.
@@ -90,11 +91,13 @@ std::vector<Timing> time_together(phongcl::Context& context,
 
 int main(int argc, char** argv) {
   CLI::App app{"phongcl_skips: the speed-up and error of the work phongcl skips"};
-  int size = 512, ranged_lights = 4096, repeat = 5;
+  int size = 512, ranged_lights = 4096, spot_lights = 4096, repeat = 5;
   std::string out = "bench/results/skips.json";
   app.add_option("--size", size, "width and height of the synthetic G-buffers")
       ->check(CLI::PositiveNumber);
   app.add_option("--ranged-lights", ranged_lights, "lights of the ranged scene")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--spot-lights", spot_lights, "lights of the spot scene")
       ->check(CLI::PositiveNumber);
   app.add_option("--repeat", repeat, "timed kernel runs (median)")->check(CLI::PositiveNumber);
   app.add_option("--out", out, "JSON output file");
@@ -184,6 +187,27 @@ int main(int argc, char** argv) {
       add_row(name, t, brute_seconds, "brute force",
               phongcl::compare_images(t.image, ranged_reference).max_relative,
               phongcl::compare_images(t.image, brute).max_relative);
+    }
+    // Spot lights: cones culled per tile against brute force (which evaluates every pair).
+    phongcl::SyntheticOptions spot_options = ranged_options;
+    spot_options.light_count = spot_lights;
+    spot_options.light_range = 0;
+    spot_options.light_type = phongcl::LightType::spot;
+    const phongcl::SceneAndGBuffer spots = phongcl::make_synthetic(spot_options);
+    phongcl::Image spot_brute;
+    const double spot_brute_seconds = phongcl::bench::median(phongcl::bench::Runner().time(
+        phongcl::bench::Variant::baseline_openmp_simd, spots, repeat, spot_brute, true));
+    std::printf("%-44s %9s %9s %9.4f\n", "brute force, spot scene", "", "", spot_brute_seconds);
+    const phongcl::Image spot_reference =
+        context.shade(spots.gbuffer, spots.scene, phongcl::Mode::reference);
+    for (phongcl::Mode mode : {phongcl::Mode::precise, phongcl::Mode::fast}) {
+      Timing t = time_phongcl(context, spots, mode, 0, repeat);
+      t.end_to_end = whole_shades(context, {&spots}, {shade_options(mode, 0, true)}, repeat)[0];
+      char name[96];
+      std::snprintf(name, sizeof name, "%d spot lights, %s", spot_lights, phongcl::to_string(mode));
+      add_row(name, t, spot_brute_seconds, "brute force",
+              phongcl::compare_images(t.image, spot_reference).max_relative,
+              phongcl::compare_images(t.image, spot_brute).max_relative);
     }
     std::ofstream file(out);
     file << nlohmann::json{{"size", size}, {"device", context.device().name}, {"rows", rows}}.dump(
