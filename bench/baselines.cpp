@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 #include <phongcl/error.hpp>
 #include <vector>
 
@@ -126,11 +127,15 @@ inline LightShape shape_of(const Light& light) {
   return shape;
 }
 
-// The light-dependent part of docs/model.md for one pixel and one light.
+// The light-dependent part of docs/model.md for one pixel and one light. The template
+// parameters say what the light is, so that each SIMD loop compiles only its own terms
+// (a plain point light none of them), as a user writing this loop per light type would.
+template <bool Directional, bool Spot, bool Attenuated>
 inline LightWeights light_weights(const Surface& s, const Light& light, const LightShape& shape) {
-  const float dx = shape.directional ? -shape.axis[0] : light.position[0] - s.px;
-  const float dy = shape.directional ? -shape.axis[1] : light.position[1] - s.py;
-  const float dz = shape.directional ? -shape.axis[2] : light.position[2] - s.pz;
+  const bool directional = Directional;
+  const float dx = directional ? -shape.axis[0] : light.position[0] - s.px;
+  const float dy = directional ? -shape.axis[1] : light.position[1] - s.py;
+  const float dz = directional ? -shape.axis[2] : light.position[2] - s.pz;
   const float distance_squared = dx * dx + dy * dy + dz * dz;
   // A light at the point has no direction: cn = 0 leaves it unlit.
   const float inv_distance = distance_squared > 0 ? 1.0f / std::sqrt(distance_squared) : 0.0f;
@@ -145,11 +150,11 @@ inline LightWeights light_weights(const Surface& s, const Light& light, const Li
     const float w = std::clamp(1 - q * q * q * q, 0.0f, 1.0f);
     falloff = w * w;
   }
-  if (shape.attenuated) {
+  if (Attenuated) {
     const float d = distance_squared * inv_distance;
     falloff /= shape.attenuation[0] + d * (shape.attenuation[1] + d * shape.attenuation[2]);
   }
-  if (shape.spot) {
+  if (Spot) {
     const float cd = -(shape.axis[0] * lx + shape.axis[1] * ly + shape.axis[2] * lz);
     const float t = std::clamp((cd - shape.cos_outer) * shape.cone_scale, 0.0f, 1.0f);
     falloff *= t * t;
@@ -157,8 +162,33 @@ inline LightWeights light_weights(const Surface& s, const Light& light, const Li
   return {cn > 0 ? cn * falloff : 0.0f, cn > 0 ? lobe * falloff : 0.0f};
 }
 
+// Calls body(std::bool_constant<directional>, <spot>, <attenuated>) for the shape's kind.
+template <typename Body>
+inline void dispatch_shape(const LightShape& shape, Body body) {
+  auto with_attenuation = [&](auto directional, auto spot) {
+    if (shape.attenuated) {
+      body(directional, spot, std::true_type{});
+    } else {
+      body(directional, spot, std::false_type{});
+    }
+  };
+  if (shape.directional) {
+    with_attenuation(std::true_type{}, std::false_type{});
+  } else if (shape.spot) {
+    with_attenuation(std::false_type{}, std::true_type{});
+  } else {
+    with_attenuation(std::false_type{}, std::false_type{});
+  }
+}
+
 inline LightWeights light_weights(const Surface& s, const Light& light) {
-  return light_weights(s, light, shape_of(light));
+  const LightShape shape = shape_of(light);
+  LightWeights weights{};
+  dispatch_shape(shape, [&](auto directional, auto spot, auto attenuated) {
+    weights = light_weights<decltype(directional)::value, decltype(spot)::value,
+                            decltype(attenuated)::value>(s, light, shape);
+  });
+  return weights;
 }
 
 // Sums over lights of weight * intensity, per channel.
@@ -259,16 +289,19 @@ void shade_baseline_openmp_simd(const GBuffer& gbuffer, const Scene& scene, Imag
     }
     for (const Light& light : scene.lights) {
       const LightShape shape = shape_of(light);
+      dispatch_shape(shape, [&](auto directional, auto spot, auto attenuated) {
 #pragma omp simd
-      for (std::size_t j = 0; j < count; ++j) {
-        const LightWeights w = light_weights(
-            {px[j], py[j], pz[j], nx[j], ny[j], nz[j], vx[j], vy[j], vz[j], alpha[j]}, light,
-            shape);
-        for (int c = 0; c < 3; ++c) {
-          diffuse[c][j] += w.diffuse * light.intensity[c];
-          specular[c][j] += w.specular * light.intensity[c];
+        for (std::size_t j = 0; j < count; ++j) {
+          const LightWeights w = light_weights<decltype(directional)::value, decltype(spot)::value,
+                                               decltype(attenuated)::value>(
+              {px[j], py[j], pz[j], nx[j], ny[j], nz[j], vx[j], vy[j], vz[j], alpha[j]}, light,
+              shape);
+          for (int c = 0; c < 3; ++c) {
+            diffuse[c][j] += w.diffuse * light.intensity[c];
+            specular[c][j] += w.specular * light.intensity[c];
+          }
         }
-      }
+      });
     }
     for (std::size_t j = 0; j < count; ++j) {
       LightSums sums;

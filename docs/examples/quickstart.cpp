@@ -4,7 +4,9 @@
 int main() {
   phongcl::Context context;  // the first CPU device (or PHONGCL_DEVICE)
   const phongcl::Scene scene = phongcl::load_scene("scene.json");
-  const phongcl::GBuffer gbuffer = phongcl::load_gbuffer("gbuffer.exr");
+  // Reads positions, normals, the material index and the colour passes the scene names.
+  const phongcl::GBuffer gbuffer =
+      phongcl::load_gbuffer("gbuffer.exr", {}, phongcl::colour_passes_used(scene));
   const phongcl::Image image = context.shade(gbuffer, scene);  // Mode::precise
   phongcl::save_image(image, "out.exr");
 }
