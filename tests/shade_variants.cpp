@@ -1,5 +1,6 @@
 // Shades tiny inputs with kernel variants (modes reference, precise, fast, each with and
-// without AOVs, each on scenes with and without specular and with an integer shininess):
+// without AOVs, each on scenes with and without specular, with an integer shininess, and
+// with every light type, attenuation and colour passes):
 // all modes by default, or the one named by the arguments ("precise aov").
 // Run under Oclgrind by scripts/oclgrind.sh, whose memory and data-race checks then cover
 // every kernel the library builds. Exits 1 if an output value is not finite.
@@ -35,7 +36,28 @@ int main(int argc, char** argv) {
     for (Material& m : matte.scene.materials) m.specular = {0, 0, 0};
     for (Material& m : integer_shininess.scene.materials) m.shininess = 32;
 
-    const SceneAndGBuffer* const inputs[] = {&demo, &synthetic, &matte, &integer_shininess};
+    // Every light type at once (-DDIRECTIONAL_LIGHTS -DSPOT_LIGHTS -DATTENUATION) over
+    // colour passes of every kind (-DAMBIENT_PASS -DDIFFUSE_PASS -DSPECULAR_PASS).
+    SceneAndGBuffer typed = synthetic;
+    typed.scene.lights[0].type = LightType::directional;
+    typed.scene.lights[0].range = 0;
+    typed.scene.lights[0].direction = {0.2f, -1, 0.3f};
+    typed.scene.lights[1].type = LightType::spot;
+    typed.scene.lights[1].direction = {0, -1, 0};
+    typed.scene.lights[1].attenuation = {0.5f, 0.1f, 0.2f};
+    typed.scene.lights[2].attenuation = {0, 0, 1};
+    for (const char* pass : {"Emit", "DiffCol", "GlossCol"}) {
+      GBuffer::ColourPass& planes = typed.gbuffer.colour_passes[pass];
+      for (std::vector<float>* plane : {&planes.r, &planes.g, &planes.b}) {
+        plane->assign(typed.gbuffer.pixel_count(), 0.75f);
+      }
+    }
+    typed.scene.materials[0].ambient_pass = "Emit";
+    typed.scene.materials[0].diffuse_pass = "DiffCol";
+    typed.scene.materials[0].specular_pass = "GlossCol";
+
+    const SceneAndGBuffer* const inputs[] = {&demo, &synthetic, &matte, &integer_shininess,
+                                             &typed};
     Context context;
     std::printf("device: %s\n", context.device().name.c_str());
     int failures = 0;
