@@ -29,6 +29,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
       if (plane->size() != n) __builtin_trap();
     }
     if (!g.material.empty() && g.material.size() != n) __builtin_trap();
+    if (!g.planes_match_size()) __builtin_trap();
+  } catch (const phongcl::Error&) {
+  }
+  try {  // with the colour passes Blender writes, so that their lookup is fuzzed too
+    const phongcl::GBuffer g = phongcl::load_gbuffer(path, limits, {"DiffCol", "GlossCol"});
+    if (!g.planes_match_size() || g.colour_passes.size() != 2) __builtin_trap();
   } catch (const phongcl::Error&) {
   }
   return 0;
