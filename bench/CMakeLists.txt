@@ -99,3 +99,15 @@ if(PHONGCL_BUILD_TESTS)
             --out ${CMAKE_CURRENT_BINARY_DIR}/light_types_smoke.json)
   set_tests_properties(bench.light_types_smoke PROPERTIES TIMEOUT 120)
 endif()
+
+add_executable(phongcl_many_lights phongcl_many_lights.cpp)
+target_compile_options(phongcl_many_lights PRIVATE ${PHONGCL_WARNINGS})
+target_include_directories(phongcl_many_lights PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(phongcl_many_lights PRIVATE phongcl CLI11::CLI11 nlohmann_json::nlohmann_json
+  Threads::Threads)
+if(PHONGCL_BUILD_TESTS)
+  add_test(NAME bench.many_lights_smoke
+    COMMAND phongcl_many_lights --size 64 --lights 64,256 --repeat 1 --samples 50
+            --out ${CMAKE_CURRENT_BINARY_DIR}/many_lights_smoke.json)
+  set_tests_properties(bench.many_lights_smoke PROPERTIES TIMEOUT 120)
+endif()

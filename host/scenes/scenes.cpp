@@ -213,6 +213,40 @@ SceneAndGBuffer make_synthetic(const SyntheticOptions& options) {
   return synthetic;
 }
 
+SceneAndGBuffer make_light_field(const LightFieldOptions& options) {
+  SceneAndGBuffer field;
+  const float side = std::sqrt(float(options.light_count) / options.density);
+  Scene& scene = field.scene;
+  scene.observer = {0, 2 * side, 0};
+  scene.materials = {{"floor", {0.002f, 0.002f, 0.002f}, {0.6f, 0.55f, 0.5f}, {0.3f, 0.3f, 0.3f}, 16}};
+  std::mt19937 rng(options.seed);
+  scene.lights.reserve(std::size_t(options.light_count));
+  for (int m = 0; m < options.light_count; ++m) {
+    Light light;
+    light.position = {(uniform(rng) - 0.5f) * side, 0.05f + 0.45f * uniform(rng),
+                      (uniform(rng) - 0.5f) * side};
+    light.intensity = {0.3f * (0.5f + uniform(rng)), 0.3f * (0.5f + uniform(rng)),
+                       0.3f * (0.5f + uniform(rng))};
+    light.range = 0.2f + 0.8f * uniform(rng);
+    scene.lights.push_back(light);
+  }
+  // y = h(x, z) = 0.04 (sin 3x cos 2.5z + sin 1.3(x + z)), normal (-dh/dx, 1, -dh/dz).
+  GBuffer& g = field.gbuffer;
+  g = GBuffer(options.width, options.height);
+  for (int y = 0; y < options.height; ++y) {
+    for (int x = 0; x < options.width; ++x) {
+      const float px = ((float(x) + 0.5f) / float(options.width) - 0.5f) * side;
+      const float pz = ((float(y) + 0.5f) / float(options.height) - 0.5f) * side;
+      const float h = 0.04f * (std::sin(3 * px) * std::cos(2.5f * pz) + std::sin(1.3f * (px + pz)));
+      const float dx = 0.04f * (3 * std::cos(3 * px) * std::cos(2.5f * pz) + 1.3f * std::cos(1.3f * (px + pz)));
+      const float dz = 0.04f * (-2.5f * std::sin(3 * px) * std::sin(2.5f * pz) + 1.3f * std::cos(1.3f * (px + pz)));
+      g.set_pixel(std::size_t(y) * std::size_t(options.width) + std::size_t(x), {px, h, pz},
+                  {-dx, 1, -dz});
+    }
+  }
+  return field;
+}
+
 SceneAndGBuffer make_light_demo(LightType type, int width, int height) {
   SyntheticOptions options;
   options.width = width;

@@ -13,9 +13,10 @@ namespace {
 
 using Vec3d = std::array<double, 3>;
 
-// The list memory stays below this many entries: larger tiles for big images with many
-// lights.
-constexpr std::uint64_t kMaxListEntries = std::uint64_t(1) << 24;
+// The tile lists stay below this many entries (4 bytes each): tiles grow where they would
+// hold more, and a scene that needs more even with the largest tiles is refused.
+constexpr std::uint64_t kMaxListEntries = std::uint64_t(1) << 26;
+constexpr int kLargestTileShift = 12;
 // Relative safety margin of the exact tests against rounding in the float kernel.
 constexpr double kMargin = 1e-6;
 
@@ -366,6 +367,114 @@ bool is_background_pixel(const GBuffer& g, std::size_t i) {
 
 namespace {
 
+// A bounding volume hierarchy over the lights whose reach is bounded (a range), so that a
+// tile finds the lights that may reach it in time proportional to their number and the
+// tree's depth, not to the number of lights: each node holds the box around its lights'
+// spheres (position, range with the culling margin); leaves hold up to 8 lights. Built by
+// median splits of the longest axis of the lights' positions.
+class LightTree {
+ public:
+  LightTree(const std::vector<Light>& lights, const std::vector<int32_t>& members) {
+    // The build reads the lights' spheres from one contiguous array, not the lights.
+    items_.reserve(members.size());
+    for (int32_t m : members) {
+      const Light& light = lights[std::size_t(m)];
+      items_.push_back({{light.position[0], light.position[1], light.position[2]},
+                        double(light.range) * (1 + kMargin), m});
+    }
+    if (!items_.empty()) build(0, int32_t(items_.size()));
+    members_.reserve(items_.size());
+    for (const Item& item : items_) members_.push_back(item.light);
+    items_ = {};
+  }
+
+  // Calls visit(light index) for every light whose box overlaps the box [low, high].
+  template <typename Visit>
+  void visit(const Vec3d& low, const Vec3d& high, Visit visit) const {
+    if (nodes_.empty()) return;
+    int32_t stack[64];
+    int depth = 0;
+    stack[depth++] = 0;
+    while (depth > 0) {
+      const Node& node = nodes_[std::size_t(stack[--depth])];
+      bool overlaps = true;
+      for (int c = 0; c < 3; ++c) {
+        overlaps = overlaps && node.low[c] <= high[c] && node.high[c] >= low[c];
+      }
+      if (!overlaps) continue;
+      if (node.left < 0) {
+        for (int32_t i = node.begin; i < node.end; ++i) visit(members_[std::size_t(i)]);
+      } else {
+        stack[depth++] = node.left;
+        stack[depth++] = node.right;
+      }
+    }
+  }
+
+ private:
+  struct Node {
+    Vec3d low, high;
+    int32_t begin = 0, end = 0;       // members_[begin, end)
+    int32_t left = -1, right = -1;    // children; -1: a leaf
+  };
+
+  struct Item {
+    float position[3];
+    double reach;
+    int32_t light;
+  };
+
+  int32_t build(int32_t begin, int32_t end) {
+    const int32_t index = int32_t(nodes_.size());
+    nodes_.emplace_back();
+    Vec3d low, high, centre_low, centre_high;
+    for (int c = 0; c < 3; ++c) {
+      low[c] = centre_low[c] = std::numeric_limits<double>::infinity();
+      high[c] = centre_high[c] = -std::numeric_limits<double>::infinity();
+    }
+    for (int32_t i = begin; i < end; ++i) {
+      const Item& item = items_[std::size_t(i)];
+      for (int c = 0; c < 3; ++c) {
+        low[c] = std::min(low[c], double(item.position[c]) - item.reach);
+        high[c] = std::max(high[c], double(item.position[c]) + item.reach);
+        centre_low[c] = std::min(centre_low[c], double(item.position[c]));
+        centre_high[c] = std::max(centre_high[c], double(item.position[c]));
+      }
+    }
+    nodes_[std::size_t(index)].low = low;
+    nodes_[std::size_t(index)].high = high;
+    nodes_[std::size_t(index)].begin = begin;
+    nodes_[std::size_t(index)].end = end;
+    // Depth stays below 2 log2(lights): median splits halve every node.
+    if (end - begin <= 8) return index;
+    int axis = 0;
+    for (int c = 1; c < 3; ++c) {
+      if (centre_high[c] - centre_low[c] > centre_high[axis] - centre_low[axis]) axis = c;
+    }
+    const int32_t middle = begin + (end - begin) / 2;
+    std::nth_element(items_.begin() + begin, items_.begin() + middle, items_.begin() + end,
+                     [&](const Item& a, const Item& b) {
+                       return a.position[axis] < b.position[axis] ||
+                              (a.position[axis] == b.position[axis] && a.light < b.light);
+                     });
+    const int32_t left = build(begin, middle);
+    const int32_t right = build(middle, end);
+    nodes_[std::size_t(index)].left = left;
+    nodes_[std::size_t(index)].right = right;
+    return index;
+  }
+
+  std::vector<Node> nodes_;
+  std::vector<int32_t> members_;  // light indices, leaf by leaf
+  std::vector<Item> items_;       // during the build
+};
+
+// Lights whose reach is bounded by a range go into the tree; the others (no range, or
+// directional) may reach any tile.
+bool has_bounded_reach(const Light& light) {
+  return light.type != LightType::directional && light.range > 0;
+}
+
 // What culling costs and saves, in nanoseconds of a shade's wall time on this project's
 // 2-core AVX-512 development machine (only their ratios matter): the per-pixel bounds pass,
 // one light tested against one tile, and the kernel's cost of a pixel-light pair that lies
@@ -430,9 +539,15 @@ TileLights one_tile(const GBuffer& gbuffer, std::size_t light_count, bool count_
 TileLights build_tile_lights(const GBuffer& gbuffer, const std::vector<Light>& lights,
                              const std::vector<Material>& materials, double tolerance,
                              Culling culling, bool count_pairs) {
-  int tile_shift = TileLights{}.tile_shift;  // larger only where the lists would grow too long
-  while (tile_shift < 12 &&
-         tile_grid(gbuffer, tile_shift).tile_count() * lights.size() > kMaxListEntries) {
+  std::vector<int32_t> bounded, unbounded;
+  for (std::size_t m = 0; m < lights.size(); ++m) {
+    (has_bounded_reach(lights[m]) ? bounded : unbounded).push_back(int32_t(m));
+  }
+  // Every light without a bounded reach may be on every tile's list: tiles start larger
+  // where that alone would pass the list limit.
+  int tile_shift = TileLights{}.tile_shift;
+  while (tile_shift < kLargestTileShift &&
+         tile_grid(gbuffer, tile_shift).tile_count() * unbounded.size() > kMaxListEntries) {
     ++tile_shift;
   }
   if (culling == Culling::automatic) {
@@ -445,45 +560,77 @@ TileLights build_tile_lights(const GBuffer& gbuffer, const std::vector<Light>& l
     culling = pays ? Culling::always : Culling::never;
   }
   if (culling == Culling::never) return one_tile(gbuffer, lights.size(), count_pairs);
-  TileLights tiles = tile_grid(gbuffer, tile_shift);
-  const std::vector<TileBounds> bounds = tile_bounds(gbuffer, tiles, materials);
 
   std::array<double, 3> ambient_total{0, 0, 0};
   for (const Light& light : lights) {
     for (int c = 0; c < 3; ++c) ambient_total[c] += light.intensity[c];
   }
+  const LightTree tree(lights, bounded);
 
-  // Lights are first tested against blocks of 8 x 8 tiles, then each tile tests only
-  // the candidates of its block: far fewer tests than every light against every tile.
+  // The lights without a bounded reach are first tested against blocks of 8 x 8 tiles,
+  // then each tile tests only the candidates of its block; ranged lights come from the
+  // tree, per tile. The grid grows until the lists' size, bounded by the candidates
+  // counted per tile, fits kMaxListEntries.
   constexpr int kBlock = 8;
-  const int blocks_x = (tiles.tiles_x + kBlock - 1) / kBlock;
-  const int blocks_y = (tiles.tiles_y + kBlock - 1) / kBlock;
-  std::vector<std::vector<int32_t>> candidates(std::size_t(blocks_x) * std::size_t(blocks_y));
-  for (int block_y = 0; block_y < blocks_y; ++block_y) {
-    for (int block_x = 0; block_x < blocks_x; ++block_x) {
-      TileBounds block;
-      for (int ty = block_y * kBlock; ty < std::min(tiles.tiles_y, (block_y + 1) * kBlock); ++ty) {
-        for (int tx = block_x * kBlock; tx < std::min(tiles.tiles_x, (block_x + 1) * kBlock);
-             ++tx) {
-          merge_into(block, bounds[std::size_t(ty) * std::size_t(tiles.tiles_x) + std::size_t(tx)]);
+  TileLights tiles;
+  std::vector<TileBounds> bounds;
+  std::vector<std::vector<int32_t>> candidates;
+  int blocks_x = 0;
+  for (;; ++tile_shift) {
+    tiles = tile_grid(gbuffer, tile_shift);
+    bounds = tile_bounds(gbuffer, tiles, materials);
+    blocks_x = (tiles.tiles_x + kBlock - 1) / kBlock;
+    const int blocks_y = (tiles.tiles_y + kBlock - 1) / kBlock;
+    candidates.assign(std::size_t(blocks_x) * std::size_t(blocks_y), {});
+    parallel_ranges(candidates.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t b = begin; b < end; ++b) {
+        const int block_x = int(b % std::size_t(blocks_x)), block_y = int(b / std::size_t(blocks_x));
+        TileBounds block;
+        for (int ty = block_y * kBlock; ty < std::min(tiles.tiles_y, (block_y + 1) * kBlock); ++ty) {
+          for (int tx = block_x * kBlock; tx < std::min(tiles.tiles_x, (block_x + 1) * kBlock);
+               ++tx) {
+            merge_into(block,
+                       bounds[std::size_t(ty) * std::size_t(tiles.tiles_x) + std::size_t(tx)]);
+          }
+        }
+        for (int32_t m : unbounded) {
+          if (block.pixels > 0 && may_reach(block, lights[std::size_t(m)])) candidates[b].push_back(m);
         }
       }
-      std::vector<int32_t>& list =
-          candidates[std::size_t(block_y) * std::size_t(blocks_x) + std::size_t(block_x)];
-      for (std::size_t m = 0; block.pixels > 0 && m < lights.size(); ++m) {
-        if (may_reach(block, lights[m])) list.push_back(int32_t(m));
+    });
+    std::vector<std::uint64_t> counted(bounds.size(), 0);
+    parallel_ranges(bounds.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t t = begin; t < end; ++t) {
+        if (bounds[t].pixels == 0) continue;
+        const std::size_t tx = t % std::size_t(tiles.tiles_x), ty = t / std::size_t(tiles.tiles_x);
+        counted[t] = candidates[(ty / kBlock) * std::size_t(blocks_x) + tx / kBlock].size();
+        tree.visit(bounds[t].low, bounds[t].high, [&](int32_t) { ++counted[t]; });
       }
+    });
+    const std::uint64_t entries = std::accumulate(counted.begin(), counted.end(), std::uint64_t{0});
+    if (entries <= kMaxListEntries) break;
+    if (tile_shift >= kLargestTileShift) {
+      throw Error("light culling: the lights' lists would hold " + std::to_string(entries) +
+                  " tile-light entries (" + std::to_string(entries * 4 >> 20) +
+                  " MiB) even with tiles of " + std::to_string(1 << tile_shift) +
+                  " pixels, more than the limit of " + std::to_string(kMaxListEntries) +
+                  "; use fewer lights or shorter ranges");
     }
   }
 
   // Each tile's list, tiles shared out between threads, then concatenated in order.
   std::vector<std::vector<int32_t>> lists(bounds.size());
   parallel_ranges(bounds.size(), [&](std::size_t begin, std::size_t end) {
+    std::vector<int32_t> tile_candidates;
     for (std::size_t t = begin; t < end; ++t) {
+      if (bounds[t].pixels == 0) continue;
       const std::size_t tx = t % std::size_t(tiles.tiles_x), ty = t / std::size_t(tiles.tiles_x);
-      lists[t] =
-          tile_list(bounds[t], candidates[(ty / kBlock) * std::size_t(blocks_x) + tx / kBlock],
-                    lights, tolerance, ambient_total);
+      tile_candidates = candidates[(ty / kBlock) * std::size_t(blocks_x) + tx / kBlock];
+      tree.visit(bounds[t].low, bounds[t].high,
+                 [&](int32_t m) { tile_candidates.push_back(m); });
+      // In light order, as without the tree: the kernel sums a tile's lights in list order.
+      std::sort(tile_candidates.begin(), tile_candidates.end());
+      lists[t] = tile_list(bounds[t], tile_candidates, lights, tolerance, ambient_total);
     }
   });
   tiles.offsets.reserve(bounds.size() + 1);

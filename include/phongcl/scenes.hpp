@@ -38,6 +38,19 @@ struct SyntheticOptions {
 };
 PHONGCL_API SceneAndGBuffer make_synthetic(const SyntheticOptions& options);
 
+// A bumpy floor (a height field) seen straight from above, lit by `light_count` ranged
+// point lights of equal density (`density` per unit area: the floor's side grows with
+// the light count), hanging 0.05 to 0.5 over it with ranges 0.2 to 1: a pixel meets
+// about as many lights whatever the count (a city at night, particle lights).
+struct LightFieldOptions {
+  int width = 2048;
+  int height = 2048;
+  int light_count = 4096;
+  float density = 25;
+  std::uint32_t seed = 1;
+};
+PHONGCL_API SceneAndGBuffer make_light_field(const LightFieldOptions& options);
+
 // The light types on the synthetic floor (docs/model.md): `directional` a low sun,
 // `spot` three coloured spot cones, `point` two point lights with inverse-square
 // attenuation; the floor is checkered by a DiffCol colour pass.
