@@ -84,5 +84,23 @@ TEST_F(DeviceFaults, ReferenceNeedsFp64AndTheOtherModesDoNot) {
   }
 }
 
+TEST_F(DeviceFaults, AnOutputBeyondTheLargestDeviceBufferIsRefusedBeforeAllocating) {
+  // The shim makes CL_DEVICE_MAX_MEM_ALLOC_SIZE 1 MiB; the demo's output (1200 x 560, three
+  // planes) needs 7.7 MiB in one buffer. The shade is refused with one line saying so,
+  // and nothing is written; a small image still shades.
+  const std::string env = std::string("ASAN_OPTIONS=$ASAN_OPTIONS:verify_asan_link_order=0 ") +
+                          "PHONGCL_SHIM_MAX_ALLOC_BYTES=1048576 LD_PRELOAD=" +
+                          PHONGCL_NO_FP64_SHIM;
+  const std::string out = (dir_ / "demo.png").string();
+  const ToolResult result = run_tool("demo --out " + out, dir_, env);
+  EXPECT_EQ(result.exit_code, 1) << result.err;
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  EXPECT_NE(result.err.find("the output needs one device buffer of 8 MiB, more than device 0's "
+                            "largest (1 MiB, CL_DEVICE_MAX_MEM_ALLOC_SIZE)"),
+            std::string::npos)
+      << result.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace
 }  // namespace phongcl::testing

@@ -244,6 +244,9 @@ void print_info() {
                 device.index, device.name.c_str(), device.platform.c_str(), device.version.c_str(),
                 device.is_cpu ? "CPU" : "not CPU", device.compute_units,
                 device.has_fp64 ? "fp64 (mode reference available)" : "no fp64");
+    std::printf("  memory: %llu MiB, largest buffer %llu MiB\n",
+                static_cast<unsigned long long>(device.global_memory_bytes >> 20),
+                static_cast<unsigned long long>(device.max_allocation_bytes >> 20));
   }
 }
 

@@ -275,6 +275,10 @@ struct Context::Impl {
   Job prepare(const cl::CommandQueue& queue, const GBuffer& gbuffer, const Scene& scene,
               const ShadeOptions& options, Image reuse = {});
   void validate(const GBuffer& gbuffer, const Scene& scene, Mode mode) const;
+  // Throws Error before anything is allocated where the shade's buffers would not fit the
+  // device: one larger than CL_DEVICE_MAX_MEM_ALLOC_SIZE, or all of them together larger
+  // than its global memory.
+  void check_device_memory(const Job& job, const GBuffer& gbuffer, const PackedScene& packed) const;
   Job lay_out(const GBuffer& gbuffer, const ShadeOptions& options) const;
   void build(Job& job, const KernelConfig& config, ShadeStats* stats) const;
   void upload(const cl::CommandQueue& queue, Job& job, const GBuffer& gbuffer,
@@ -316,6 +320,33 @@ void Context::Impl::validate(const GBuffer& gbuffer, const Scene& scene, Mode mo
   if (mode == Mode::reference && !info.has_fp64) {
     throw Error("mode reference needs double precision (cl_khr_fp64), which device " +
                 std::to_string(info.index) + " (" + info.name + ") does not have");
+  }
+}
+
+void Context::Impl::check_device_memory(const Job& job, const GBuffer& gbuffer,
+                                        const PackedScene& packed) const {
+  const std::uint64_t plane = std::uint64_t(job.padded_count) * sizeof(float);
+  const std::uint64_t output = plane * job.channel_count;
+  std::uint64_t planes_in = 7;  // positions, normals, material
+  for (const bool used : job.factors.used) planes_in += used ? 3 : 0;
+  const std::uint64_t scene_bytes =
+      (packed.lights.size() + packed.shapes.size() + packed.materials.size()) * sizeof(float);
+  const std::uint64_t lists =
+      (job.tiles.offsets.size() + job.tiles.lights.size() + 1) * sizeof(int32_t);
+  // Zero-copy buffers are the host's memory: a CPU device allocates nothing for them.
+  const std::uint64_t total = (job.zero_copy ? 0 : output + planes_in * plane) + scene_bytes + lists;
+  auto mib = [](std::uint64_t bytes) { return std::to_string((bytes + (1 << 20) - 1) >> 20) + " MiB"; };
+  const std::string where = gbuffer.name + " (" + std::to_string(gbuffer.width) + " x " +
+                            std::to_string(gbuffer.height) + ")";
+  if (info.max_allocation_bytes > 0 && output > info.max_allocation_bytes) {
+    throw Error(where + ": the output needs one device buffer of " + mib(output) +
+                ", more than device " + std::to_string(info.index) + "'s largest (" +
+                mib(info.max_allocation_bytes) +
+                ", CL_DEVICE_MAX_MEM_ALLOC_SIZE); shade it in bands of rows (DeviceGroup)");
+  }
+  if (info.global_memory_bytes > 0 && total > info.global_memory_bytes) {
+    throw Error(where + ": the shade needs " + mib(total) + " of device memory, more than device " +
+                std::to_string(info.index) + " has (" + mib(info.global_memory_bytes) + ")");
   }
 }
 
@@ -493,6 +524,7 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
         std::chrono::duration<double>(std::chrono::steady_clock::now() - cull_start).count();
   }
 
+  check_device_memory(job, gbuffer, packed);
   try {
     // The program first: if its build fails, no upload from the caller's memory is left
     // in flight behind the exception.

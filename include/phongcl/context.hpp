@@ -2,6 +2,7 @@
 
 #include <phongcl/export.hpp>
 
+#include <cstdint>
 #include <memory>
 #include <phongcl/types.hpp>
 #include <string>
@@ -17,6 +18,8 @@ struct DeviceInfo {
   bool is_cpu = false;
   bool has_fp64 = false;
   unsigned compute_units = 0;
+  std::uint64_t global_memory_bytes = 0;   // CL_DEVICE_GLOBAL_MEM_SIZE
+  std::uint64_t max_allocation_bytes = 0;  // CL_DEVICE_MAX_MEM_ALLOC_SIZE: the largest buffer
 };
 
 // All OpenCL devices of all platforms, in a stable order. Throws Error (saying what to
