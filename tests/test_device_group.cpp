@@ -60,6 +60,24 @@ TEST(DeviceGroup, TheSplitIsBitIdenticalToOneDevice) {
   }
 }
 
+TEST(DeviceGroup, BandsCarryTheColourPassesAndEveryLightType) {
+  DeviceGroup group = two_or_more_devices();
+  SyntheticOptions options;
+  options.width = 160;
+  options.height = 90;
+  options.light_count = 12;
+  options.light_type = LightType::spot;
+  options.attenuation = {1, 0.1f, 0.05f};
+  options.colour_passes = true;
+  SceneAndGBuffer frame = make_synthetic(options);
+  frame.scene.lights[0].type = LightType::directional;
+  frame.scene.lights[0].direction = {0.2f, -1, 0.1f};
+  frame.scene.lights[0].attenuation = {1, 0, 0};
+  const Image one = shared_context().shade(frame.gbuffer, frame.scene);
+  const Image split = group.shade(frame.gbuffer, frame.scene);
+  EXPECT_TRUE(split.planes == one.planes);
+}
+
 TEST(DeviceGroup, AMaterialErrorNamesTheFramesPixel) {
   DeviceGroup group = two_or_more_devices();
   SyntheticOptions options;

@@ -302,6 +302,10 @@ int main(int argc, char** argv) {
                    "amount (default 0: exact)")
       ->check(CLI::Range(0.0, 1.0));
   render->add_option("--exposure", exposure, "exposure in stops for 8-bit outputs");
+  std::string compression = "zip";
+  render->add_option("--compression", compression, "compression of EXR outputs")
+      ->check(CLI::IsMember({"zip", "piz", "dwaa", "none"}))
+      ->capture_default_str();
   std::string frames, device_list;
   render->add_option("--frames", frames,
                      "FIRST-LAST: paths are patterns with %04d for the frame number");
@@ -403,6 +407,7 @@ int main(int argc, char** argv) {
     const phongcl::Mode mode = phongcl::parse_mode(mode_name);
     phongcl::SaveOptions save_options;
     save_options.exposure = exposure;
+    save_options.compression = compression;
 
     if (demo->parsed()) {
       const phongcl::SceneAndGBuffer input =

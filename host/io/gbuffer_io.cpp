@@ -7,6 +7,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <phongcl/error.hpp>
 #include <phongcl/io.hpp>
@@ -93,21 +94,13 @@ Triple find_triple(const std::vector<OIIO::ImageSpec>& specs, const std::string&
               " channel)");
 }
 
-// A channel to copy into a G-buffer plane.
+// A channel to read into a G-buffer plane.
 struct Source {
   int subimage;
   int channel;
-  std::vector<float>* plane;
+  detail::PlaneTarget plane;
 };
 
-// Material indices are stored as float: round to the nearest integer. Non-finite and negative
-// values are background (-1).
-int32_t material_from_float(float value) {
-  if (!std::isfinite(value)) return -1;
-  const double rounded = std::nearbyint(double(value));
-  if (rounded < 0) return -1;
-  return int32_t(std::min(rounded, double(std::numeric_limits<int32_t>::max())));
-}
 
 }  // namespace
 
@@ -171,29 +164,36 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits,
   gbuffer.name = path;
   gbuffer.width = main_spec.width;
   gbuffer.height = main_spec.height;
-  std::vector<float> material;
+  // Every plane at its final size, read into in place: the G-buffer's memory is its planes
+  // and one strip of the file's pixels (detail::read_planes).
+  const std::size_t n = gbuffer.pixel_count();
   std::vector<Source> sources;
+  auto add = [&](int subimage, int channel, std::vector<float>& plane) {
+    plane.resize(n);
+    sources.push_back({subimage, channel, {plane.data()}});
+  };
   for (std::size_t axis = 0; axis < 3; ++axis) {
     std::vector<float>* p[3] = {&gbuffer.position_x, &gbuffer.position_y, &gbuffer.position_z};
     std::vector<float>* nrm[3] = {&gbuffer.normal_x, &gbuffer.normal_y, &gbuffer.normal_z};
-    sources.push_back({position.subimage, position.channel[axis], p[axis]});
-    sources.push_back({normal.subimage, normal.channel[axis], nrm[axis]});
+    add(position.subimage, position.channel[axis], *p[axis]);
+    add(normal.subimage, normal.channel[axis], *nrm[axis]);
   }
-  if (material_subimage >= 0) sources.push_back({material_subimage, material_channel, &material});
+  if (material_subimage >= 0) {
+    gbuffer.material.resize(n);
+    sources.push_back({material_subimage, material_channel, {nullptr, gbuffer.material.data()}});
+  }
   for (std::size_t k = 0; k < passes.size(); ++k) {
     GBuffer::ColourPass& planes = gbuffer.colour_passes[colour_passes[k]];
     std::vector<float>* rgb[3] = {&planes.r, &planes.g, &planes.b};
-    for (std::size_t axis = 0; axis < 3; ++axis) {
-      sources.push_back({passes[k].subimage, passes[k].channel[axis], rgb[axis]});
-    }
+    for (std::size_t axis = 0; axis < 3; ++axis) add(passes[k].subimage, passes[k].channel[axis], *rgb[axis]);
   }
 
-  // Read each run of adjacent needed channels at once: one read for the usual file, and never
-  // the channels between (a file may have many), so memory stays within a few planes.
+  // Read each run of adjacent needed channels at once: one pass over the file for the usual
+  // layout, and never the channels between (a file may have many). A channel two sources
+  // share (a pass named like another quantity) is read once and copied.
   std::sort(sources.begin(), sources.end(), [](const Source& a, const Source& b) {
     return std::make_pair(a.subimage, a.channel) < std::make_pair(b.subimage, b.channel);
   });
-  const std::size_t n = gbuffer.pixel_count();
   for (std::size_t first = 0, last = 0; first < sources.size(); first = last) {
     const int s = sources[first].subimage;
     last = first + 1;
@@ -208,17 +208,26 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits,
                   std::to_string(spec.width) + " x " + std::to_string(spec.height) + ")");
     }
     const int begin = sources[first].channel;
-    const std::vector<float> planes =
-        detail::read_planes(*input, path, s, begin, sources[last - 1].channel + 1);
+    std::vector<detail::PlaneTarget> planes;  // one per channel of the run
     for (std::size_t i = first; i < last; ++i) {
-      const auto start =
-          planes.begin() + std::ptrdiff_t(std::size_t(sources[i].channel - begin) * n);
-      sources[i].plane->assign(start, start + std::ptrdiff_t(n));
+      if (i == first || sources[i].channel != sources[i - 1].channel) planes.push_back(sources[i].plane);
+    }
+    detail::read_planes(*input, path, s, begin, sources[last - 1].channel + 1, planes);
+    for (std::size_t i = first + 1; i < last; ++i) {
+      if (sources[i].channel != sources[i - 1].channel) continue;
+      // The same channel as the source before: read there as floats or as indices.
+      const detail::PlaneTarget from = sources[i - 1].plane, to = sources[i].plane;
+      for (std::size_t k = 0; k < n; ++k) {
+        const float value = from.values ? from.values[k] : float(from.material_indices[k]);
+        if (to.values) {
+          to.values[k] = value;
+        } else {
+          to.material_indices[k] = detail::material_index_from_float(value);
+        }
+      }
     }
   }
 
-  gbuffer.material.resize(material.size());
-  std::transform(material.begin(), material.end(), gbuffer.material.begin(), material_from_float);
   // All zero is what an empty plane means; keeping it empty makes save/load round trips exact.
   if (std::all_of(gbuffer.material.begin(), gbuffer.material.end(),
                   [](int32_t m) { return m == 0; })) {

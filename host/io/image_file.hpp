@@ -4,6 +4,10 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
 #include <memory>
 #include <phongcl/types.hpp>
 #include <string>
@@ -30,14 +34,33 @@ std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const Limi
 // The specs of every subimage (the parts of a multi-part EXR), in file order.
 std::vector<OIIO::ImageSpec> subimage_specs(OIIO::ImageInput& input);
 
-// Reads channels [begin, end) of a subimage's data window as float planes ((end - begin)
-// planes of width * height values, row-major). Throws Error naming `path` when the pixels
-// cannot be read (a truncated or corrupt file) or the image is deep or volumetric.
-std::vector<float> read_planes(OIIO::ImageInput& input, const std::string& path, int subimage,
-                               int begin, int end);
+// Material indices are stored as float: the nearest integer; non-finite and negative
+// values are background (-1).
+inline int32_t material_index_from_float(float value) {
+  if (!std::isfinite(value)) return -1;
+  const double rounded = std::nearbyint(double(value));
+  if (rounded < 0) return -1;
+  return int32_t(std::min(rounded, double(std::numeric_limits<int32_t>::max())));
+}
 
-// Writes every channel of `image` as a single-part float32 OpenEXR file, under a temporary
-// name renamed into place. Throws Error naming `path`.
-void write_float_exr(const Image& image, const std::string& path);
+// Where read_planes puts one channel: width * height floats, or material indices.
+struct PlaneTarget {
+  float* values = nullptr;
+  int32_t* material_indices = nullptr;  // converted by material_index_from_float
+};
+
+// Reads channels [begin, end) of a subimage's data window into planes: planes[c - begin]
+// receives width * height values, row-major. The file is read in strips of rows, so that
+// besides the planes only one strip of pixels is held at a time. Throws Error naming
+// `path` when the pixels cannot be read (a truncated or corrupt file) or the image is deep
+// or volumetric.
+void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin,
+                 int end, const std::vector<PlaneTarget>& planes);
+
+// Writes every channel of `image` as a single-part float32 OpenEXR file with the given
+// compression ("zip", "piz", "dwaa", "none"), in strips of rows, under a temporary name
+// renamed into place. Throws Error naming `path`.
+void write_float_exr(const Image& image, const std::string& path,
+                     const std::string& compression = "zip");
 
 }  // namespace phongcl::detail

@@ -114,40 +114,65 @@ std::vector<OIIO::ImageSpec> subimage_specs(OIIO::ImageInput& input) {
   return specs;
 }
 
-std::vector<float> read_planes(OIIO::ImageInput& input, const std::string& path, int subimage,
-                               int begin, int end) {
-  const OIIO::ImageSpec spec = input.spec(subimage, 0);
-  if (spec.deep || spec.depth > 1) throw Error(path + ": deep and volume images are not supported");
-  if (spec.width <= 0 || spec.height <= 0 || begin < 0 || end <= begin || end > spec.nchannels) {
-    throw Error(path + ": invalid image size or channel range");
-  }
-  const std::size_t n = std::size_t(spec.width) * std::size_t(spec.height);
-  const std::size_t count = std::size_t(end - begin);
-  // The byte count too, so that OpenImageIO's own arithmetic on it cannot overflow.
-  const std::size_t values = checked_multiply(n, count, path, "the pixel data size");
-  checked_multiply(values, sizeof(float), path, "the pixel data size");
-  std::vector<float> interleaved(values);
-  if (!input.read_image(subimage, 0, begin, end, OIIO::TypeDesc::FLOAT, interleaved.data())) {
-    throw Error(path + ": cannot read pixels (" + one_line(input.geterror()) + ")");
-  }
-  std::vector<float> planes(values);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t c = 0; c < count; ++c) planes[c * n + i] = interleaved[i * count + c];
-  }
-  return planes;
+// Rows per strip of `width` pixels of `channels` floats: about 16 MiB (8K frames of 7
+// channels: 64 rows), a multiple of 32 rows (OpenEXR's blocks are 1 to 32 lines but for
+// DWAB's 256), at least 32 rows so that OpenEXR's threads decode and encode blocks in
+// parallel, and at most 256.
+int strip_rows(std::size_t width, std::size_t channels) {
+  const std::size_t row_bytes = std::max<std::size_t>(1, width * channels * sizeof(float));
+  const std::size_t rows = (std::size_t(16) << 20) / row_bytes / 32 * 32;
+  return int(std::clamp<std::size_t>(rows, 32, 256));
 }
 
-void write_float_exr(const Image& image, const std::string& path) {
+void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin,
+                 int end, const std::vector<PlaneTarget>& planes) {
+  const OIIO::ImageSpec spec = input.spec(subimage, 0);
+  if (spec.deep || spec.depth > 1) throw Error(path + ": deep and volume images are not supported");
+  if (spec.width <= 0 || spec.height <= 0 || begin < 0 || end <= begin || end > spec.nchannels ||
+      planes.size() != std::size_t(end - begin)) {
+    throw Error(path + ": invalid image size or channel range");
+  }
+  const std::size_t width = std::size_t(spec.width);
+  const std::size_t count = std::size_t(end - begin);
+  // The byte counts too, so that OpenImageIO's own arithmetic on them cannot overflow.
+  const std::size_t n = checked_multiply(width, std::size_t(spec.height), path, "the pixel data size");
+  checked_multiply(checked_multiply(n, count, path, "the pixel data size"), sizeof(float), path,
+                   "the pixel data size");
+  const int strip_height = std::min(strip_rows(width, count), spec.height);
+  std::vector<float> strip(width * count * std::size_t(strip_height));
+  for (int first = 0; first < spec.height; first += strip_height) {
+    const int rows = std::min(strip_height, spec.height - first);
+    if (!input.read_scanlines(subimage, 0, spec.y + first, spec.y + first + rows, 0, begin, end,
+                              OIIO::TypeDesc::FLOAT, strip.data())) {
+      throw Error(path + ": cannot read pixels (" + one_line(input.geterror()) + ")");
+    }
+    const std::size_t offset = std::size_t(first) * width;
+    const std::size_t pixels = std::size_t(rows) * width;
+    for (std::size_t c = 0; c < count; ++c) {
+      if (float* plane = planes[c].values) {
+        for (std::size_t i = 0; i < pixels; ++i) plane[offset + i] = strip[i * count + c];
+      } else {
+        int32_t* indices = planes[c].material_indices;
+        for (std::size_t i = 0; i < pixels; ++i) {
+          indices[offset + i] = material_index_from_float(strip[i * count + c]);
+        }
+      }
+    }
+  }
+}
+
+void write_float_exr(const Image& image, const std::string& path, const std::string& compression) {
   if (lower_extension(path) != ".exr") throw Error(path + ": expected an .exr file name");
   check_shape(image, path);
-  const std::size_t n = image.pixel_count();
-  const std::size_t count = image.channels.size();
-  std::vector<float> interleaved(n * count);
-  for (std::size_t c = 0; c < count; ++c) {
-    const float* plane = image.plane(c);
-    for (std::size_t i = 0; i < n; ++i) interleaved[i * count + c] = plane[i];
+  const char* const compressions[] = {"zip", "piz", "dwaa", "none"};
+  if (std::find(std::begin(compressions), std::end(compressions), compression) ==
+      std::end(compressions)) {
+    throw Error(path + ": unknown compression '" + compression + "' (expected zip, piz, dwaa or none)");
   }
+  const std::size_t width = std::size_t(image.width);
+  const std::size_t count = image.channels.size();
   OIIO::ImageSpec spec(image.width, image.height, int(count), OIIO::TypeDesc::FLOAT);
+  spec.attribute("compression", compression);
   spec.channelnames = image.channels;
   // Only a channel really named "A" is alpha (the constructor guesses from the count).
   const auto alpha = std::find(image.channels.begin(), image.channels.end(), "A");
@@ -156,7 +181,27 @@ void write_float_exr(const Image& image, const std::string& path) {
   // writes none, so the same image always gives the same bytes (outputs can be compared by hash).
   spec.attribute("DateTime", "");
   write_atomically(path, [&](const std::string& temp) {
-    write_oiio(path, temp, spec, OIIO::TypeDesc::FLOAT, interleaved.data());
+    auto out = OIIO::ImageOutput::create(temp);
+    if (!out) throw Error(path + ": cannot write (" + detail::one_line(OIIO::geterror()) + ")");
+    if (!out->open(temp, spec)) {
+      throw Error(path + ": cannot write (" + detail::one_line(out->geterror()) + ")");
+    }
+    // Strip by strip: besides the image, one strip of interleaved pixels at a time.
+    const int strip_height = std::min(strip_rows(width, count), image.height);
+    std::vector<float> strip(width * count * std::size_t(strip_height));
+    for (int first = 0; first < image.height; first += strip_height) {
+      const int rows = std::min(strip_height, image.height - first);
+      const std::size_t offset = std::size_t(first) * width;
+      const std::size_t pixels = std::size_t(rows) * width;
+      for (std::size_t c = 0; c < count; ++c) {
+        const float* plane = image.plane(c) + offset;
+        for (std::size_t i = 0; i < pixels; ++i) strip[i * count + c] = plane[i];
+      }
+      if (!out->write_scanlines(first, first + rows, 0, OIIO::TypeDesc::FLOAT, strip.data())) {
+        throw Error(path + ": cannot write (" + detail::one_line(out->geterror()) + ")");
+      }
+    }
+    if (!out->close()) throw Error(path + ": cannot write (" + detail::one_line(out->geterror()) + ")");
   });
 }
 
@@ -164,7 +209,7 @@ void write_float_exr(const Image& image, const std::string& path) {
 
 void save_image(const Image& image, const std::string& path, const SaveOptions& options) {
   const std::string ext = lower_extension(path);
-  if (ext == ".exr") return detail::write_float_exr(image, path);
+  if (ext == ".exr") return detail::write_float_exr(image, path, options.compression);
   if (ext == ".png" || ext == ".jpg" || ext == ".jpeg") {
     return write_8bit(image, path, options.exposure);
   }
@@ -178,7 +223,11 @@ Image load_image(const std::string& path) {
   image.width = spec.width;
   image.height = spec.height;
   image.channels = spec.channelnames;
-  image.planes = detail::read_planes(*input, path, 0, 0, spec.nchannels);
+  image.planes.resize(detail::checked_multiply(image.pixel_count(), image.channels.size(), path,
+                                               "the pixel data size"));
+  std::vector<detail::PlaneTarget> planes;
+  for (std::size_t c = 0; c < image.channels.size(); ++c) planes.push_back({image.plane(c)});
+  detail::read_planes(*input, path, 0, 0, spec.nchannels, planes);
   return image;
 }
 

@@ -59,6 +59,10 @@ GBuffer band_of(const GBuffer& gbuffer, int first_row, int rows) {
   band.normal_y = slice(gbuffer.normal_y);
   band.normal_z = slice(gbuffer.normal_z);
   band.material = slice(gbuffer.material);
+  band.name = gbuffer.name;
+  for (const auto& [pass, planes] : gbuffer.colour_passes) {
+    band.colour_passes[pass] = {slice(planes.r), slice(planes.g), slice(planes.b)};
+  }
   return band;
 }
 

@@ -31,6 +31,7 @@ PHONGCL_API void save_gbuffer(const GBuffer& gbuffer, const std::string& path);
 
 struct SaveOptions {
   float exposure = 0;  // stops, applied before clamping for 8-bit outputs
+  std::string compression = "zip";  // EXR outputs: "zip", "piz", "dwaa" (lossy) or "none"
 };
 
 // ".exr": linear float32, every channel of the image. ".png"/".jpg"/".jpeg": R, G, B
