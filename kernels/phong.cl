@@ -710,13 +710,18 @@ __kernel void shade(__global const float* restrict position_x,
     // the block count, not with the light count.
     realv diffuse_sum_r = 0, diffuse_sum_g = 0, diffuse_sum_b = 0;
     realv specular_sum_r = 0, specular_sum_g = 0, specular_sum_b = 0;
+    //
+    // A block is the lights of one range of LIGHT_BLOCK light indices (tile lists are in
+    // light order), not LIGHT_BLOCK consecutive entries of the list: a light culled from a
+    // tile would have added exactly 0 there, so every block sums the same terms whichever
+    // lights culling dropped, and an image is bit-identical however it is culled or cut
+    // into bands.
     const int tile_end = tile_light_offsets[tile + 1];
-    for (int block_start = tile_light_offsets[tile]; block_start < tile_end;
-         block_start += LIGHT_BLOCK) {
-      const int block_end = min(tile_end, block_start + LIGHT_BLOCK);
+    for (int entry = tile_light_offsets[tile]; entry < tile_end;) {
+      const int block = tile_lights[entry] / LIGHT_BLOCK;
       realv block_diffuse_r = 0, block_diffuse_g = 0, block_diffuse_b = 0;
       realv block_specular_r = 0, block_specular_g = 0, block_specular_b = 0;
-      for (int entry = block_start; entry < block_end; ++entry) {
+      for (; entry < tile_end && tile_lights[entry] / LIGHT_BLOCK == block; ++entry) {
         const int light_index = tile_lights[entry];
         __global const float* light = lights + light_index * LIGHT_STRIDE;
 #if defined(DIRECTIONAL_LIGHTS) || defined(SPOT_LIGHTS) || defined(ATTENUATION)

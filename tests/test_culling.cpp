@@ -172,3 +172,42 @@ TEST(Culling, RenderStatsAndLightCountHeatMap) {
 
 }  // namespace
 }  // namespace phongcl::testing
+
+namespace phongcl::testing {
+namespace {
+
+// Light blocks follow light indices, not list positions (kernels/phong.cl), and a culled
+// light adds exactly 0 where it is dropped: culled and unculled images are the same bits,
+// also with many more lights than one block and every light type.
+TEST(Culling, CulledImagesAreBitIdenticalToUnculledOnes) {
+  SyntheticOptions options;
+  options.width = 96;
+  options.height = 80;
+  options.light_count = 700;  // three blocks of 256
+  options.light_range = 6;
+  SceneAndGBuffer input = make_synthetic(options);
+  for (std::size_t m = 0; m < input.scene.lights.size(); m += 5) {
+    Light& light = input.scene.lights[m];
+    light.range = 0;
+    if (m % 3 == 0) {
+      light.type = LightType::spot;
+      light.direction = {0.1f, -1, 0.2f};
+      light.outer_cone_angle = 0.4f;
+    }
+  }
+  for (Mode mode : kAllModes) {
+    ShadeOptions culled, whole;
+    culled.mode = whole.mode = mode;
+    culled.culling = Culling::always;
+    whole.culling = Culling::never;
+    ShadeStats stats;
+    culled.stats = &stats;
+    const Image a = shared_context().shade(input.gbuffer, input.scene, culled);
+    const Image b = shared_context().shade(input.gbuffer, input.scene, whole);
+    EXPECT_TRUE(a.planes == b.planes) << to_string(mode);
+    EXPECT_LT(stats.pairs_evaluated, stats.pairs_total / 2) << "culling dropped too little to test";
+  }
+}
+
+}  // namespace
+}  // namespace phongcl::testing

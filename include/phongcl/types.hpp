@@ -132,8 +132,8 @@ struct ShadeStats {
 
 // Tiled light culling (docs/skipping.md): `automatic` culls where a cheap estimate
 // says it saves more kernel time than it costs on the host (always for lights with a
-// range or a tolerance), `always` and `never` force it either way. The image is the same
-// within float rounding whichever is chosen.
+// range or a tolerance), `always` and `never` force it either way. The image is the same,
+// bit for bit, whichever is chosen (without a tolerance).
 enum class Culling { automatic, always, never };
 
 struct ShadeOptions {
