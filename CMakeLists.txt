@@ -122,7 +122,15 @@ target_include_directories(phongcl_internal
 target_compile_definitions(phongcl_internal PUBLIC ${PHONGCL_OPENCL_DEFINITIONS})
 target_link_libraries(phongcl_internal PUBLIC ${PHONGCL_DEPENDENCIES})
 
-add_executable(phongcl_tool tools/phongcl.cpp)
+# Several machines (docs/cli.md): Open MPI from Debian (openmpi-bin, libopenmpi-dev), an
+# optional part of the tool; without it the tool is built without, and its MPI tests skip.
+find_package(MPI COMPONENTS CXX)
+option(PHONGCL_MPI "Build the tool's MPI rendering (mpirun -n N phongcl render ...)" ${MPI_CXX_FOUND})
+add_executable(phongcl_tool tools/phongcl.cpp tools/mpi_render.cpp)
+if(PHONGCL_MPI)
+  target_link_libraries(phongcl_tool PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(phongcl_tool PRIVATE PHONGCL_HAVE_MPI)
+endif()
 set_target_properties(phongcl_tool PROPERTIES OUTPUT_NAME phongcl)
 target_compile_options(phongcl_tool PRIVATE ${PHONGCL_WARNINGS})
 target_link_libraries(phongcl_tool PRIVATE phongcl CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -12,6 +12,7 @@ packages=(
   python3-matplotlib                           # the benchmark's time-against-error plot
   clang-14 libclang-rt-14-dev oclgrind         # fuzzing (libFuzzer), kernel checking
   debootstrap                                  # CI's fresh-machine stage
+  openmpi-bin libopenmpi-dev                   # several machines: mpirun -n N phongcl render
 )
 missing=()
 for package in "${packages[@]}"; do

@@ -93,3 +93,18 @@ endif()
 
 add_test(NAME install.exports_only_the_api
   COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:phongcl> -P ${CMAKE_CURRENT_SOURCE_DIR}/exports.cmake)
+
+# Several ranks through Open MPI (docs/cli.md): only where the tool is built with MPI.
+if(PHONGCL_MPI)
+  foreach(ranks 2 3)
+    add_test(NAME mpi.render_ranks_${ranks}
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_render_test.sh ${MPIEXEC_EXECUTABLE}
+              $<TARGET_FILE:phongcl_tool> $<TARGET_FILE:phongcl_make_frames>
+              ${CMAKE_CURRENT_BINARY_DIR}/mpi_${ranks} ${ranks})
+    # Open MPI refuses root (CI's fresh machines run as root) unless told twice.
+    set_tests_properties(mpi.render_ranks_${ranks} PROPERTIES TIMEOUT 300
+      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  endforeach()
+else()
+  message(STATUS "MPI not found: the tool is built without it and the mpi.* tests are left out")
+endif()

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "mpi_render.hpp"
 #include "progress_bar.hpp"
 
 namespace {
@@ -253,6 +254,9 @@ void print_info() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Under mpirun every rank runs this; an error every rank meets alike is printed by
+  // rank 0 alone.
+  phongcl::tool::MpiJob mpi(argc, argv);
   CLI::App app{"phongcl: Phong deferred shading of G-buffers with OpenCL"};
   app.require_subcommand(0, 1);
   app.set_version_flag("--version", std::string("phongcl ") + PHONGCL_VERSION);
@@ -309,6 +313,10 @@ int main(int argc, char** argv) {
   std::string frames, device_list;
   render->add_option("--frames", frames,
                      "FIRST-LAST: paths are patterns with %04d for the frame number");
+  bool split_frame = false;
+  render->add_flag("--split-frame", split_frame,
+                   "under mpirun: cut the frame into bands of rows over the ranks, gathered and "
+                   "written by rank 0");
   render->add_option("--devices", device_list,
                      "split each frame across devices: 'all' (of the platform) or 0,1,...");
 
@@ -434,7 +442,21 @@ int main(int argc, char** argv) {
                              ": --aov adds EXR channels, which a PNG or JPEG cannot hold; use "
                              "an .exr output");
       }
+      if (mpi.active() && frames.empty() && !split_frame) {
+        throw phongcl::Error("render under mpirun needs --frames FIRST-LAST or --split-frame");
+      }
+      if (split_frame && !frames.empty()) {
+        throw phongcl::Error("render: give --frames or --split-frame, not both");
+      }
       phongcl::DeviceGroup devices = open_device_group(device, device_list);
+      if (mpi.active() && split_frame) {
+        check_output_is_not_input(render_out, {gbuffer_path, scene_path});
+        return phongcl::tool::render_split_frame_over_ranks(
+            mpi, devices, gbuffer_path, scene_path, render_out, options, save_options, limits,
+            [&](const phongcl::Image& image) {
+              if (options.light_count_aov) save_light_count_heat_map(image, render_out);
+            });
+      }
       if (!frames.empty()) {
         phongcl::SequenceOptions sequence;
         sequence.gbuffer_pattern = gbuffer_path;
@@ -459,6 +481,10 @@ int main(int argc, char** argv) {
           check_output_is_not_input(
               phongcl::frame_path(render_out, frame),
               {phongcl::frame_path(gbuffer_path, frame), phongcl::frame_path(scene_path, frame)});
+        }
+        if (mpi.active()) {
+          sequence.progress = nullptr;  // ranks share the terminal
+          return phongcl::tool::render_frames_over_ranks(mpi, devices, sequence);
         }
         phongcl::render_sequence(devices, sequence);
         std::printf("wrote %d frames: %s\n", sequence.last_frame - sequence.first_frame + 1,
@@ -511,7 +537,7 @@ int main(int argc, char** argv) {
       return 0;
     }
   } catch (const phongcl::Error& error) {
-    std::cerr << "phongcl: " << error.what() << "\n";
+    if (mpi.rank() == 0) std::cerr << "phongcl: " << error.what() << "\n";
     return 1;
   } catch (const std::exception& error) {
     std::cerr << "phongcl: unexpected error: " << error.what() << "\n";

@@ -41,30 +41,6 @@ bool planes_have_frame_size(const GBuffer& gbuffer) {
   return gbuffer.width > 0 && gbuffer.height > 0 && gbuffer.planes_match_size();
 }
 
-// Rows [first_row, first_row + rows) of `gbuffer` as a G-buffer of their own.
-GBuffer band_of(const GBuffer& gbuffer, int first_row, int rows) {
-  const std::size_t begin = std::size_t(first_row) * std::size_t(gbuffer.width);
-  const std::size_t end = begin + std::size_t(rows) * std::size_t(gbuffer.width);
-  auto slice = [&](const auto& plane) {
-    using Plane = std::decay_t<decltype(plane)>;
-    return plane.empty() ? Plane{} : Plane(plane.begin() + begin, plane.begin() + end);
-  };
-  GBuffer band;
-  band.width = gbuffer.width;
-  band.height = rows;
-  band.position_x = slice(gbuffer.position_x);
-  band.position_y = slice(gbuffer.position_y);
-  band.position_z = slice(gbuffer.position_z);
-  band.normal_x = slice(gbuffer.normal_x);
-  band.normal_y = slice(gbuffer.normal_y);
-  band.normal_z = slice(gbuffer.normal_z);
-  band.material = slice(gbuffer.material);
-  band.name = gbuffer.name;
-  for (const auto& [pass, planes] : gbuffer.colour_passes) {
-    band.colour_passes[pass] = {slice(planes.r), slice(planes.g), slice(planes.b)};
-  }
-  return band;
-}
 
 }  // namespace
 
@@ -190,7 +166,7 @@ Image DeviceGroup::shade(const GBuffer& gbuffer, const Scene& scene, const Shade
     ShadeStats stats;
   };
   auto shade_band = [&](std::size_t member, int first_row) {
-    const GBuffer band = band_of(gbuffer, first_row, rows[member]);
+    const GBuffer band = gbuffer.rows(first_row, rows[member]);
     const auto start = std::chrono::steady_clock::now();
     BandResult result;
     ShadeOptions band_options = options;  // each band counts into its own statistics

@@ -94,6 +94,37 @@ bool GBuffer::planes_match_size() const {
   return material.empty() || material.size() == count;
 }
 
+GBuffer GBuffer::rows(int first_row, int row_count) const {
+  if (first_row < 0 || row_count < 0 || first_row + row_count > height || !planes_match_size()) {
+    throw Error(name + ": rows " + std::to_string(first_row) + " to " +
+                std::to_string(first_row + row_count) + " are not within the G-buffer's " +
+                std::to_string(height) + " rows");
+  }
+  const std::size_t begin = std::size_t(first_row) * std::size_t(width);
+  const std::size_t end = begin + std::size_t(row_count) * std::size_t(width);
+  auto slice = [&](const auto& plane) {
+    using Plane = std::decay_t<decltype(plane)>;
+    return plane.empty() ? Plane{} : Plane(plane.begin() + std::ptrdiff_t(begin),
+                                           plane.begin() + std::ptrdiff_t(end));
+  };
+  GBuffer band;
+  band.width = width;
+  band.height = row_count;
+  band.name = name;
+  band.position_x = slice(position_x);
+  band.position_y = slice(position_y);
+  band.position_z = slice(position_z);
+  band.normal_x = slice(normal_x);
+  band.normal_y = slice(normal_y);
+  band.normal_z = slice(normal_z);
+  band.material = slice(material);
+  for (const auto& named : colour_passes) {
+    band.colour_passes[named.first] = {slice(named.second.r), slice(named.second.g),
+                                       slice(named.second.b)};
+  }
+  return band;
+}
+
 void GBuffer::set_pixel(std::size_t index, Vec3 position, Vec3 normal, int32_t material_index) {
   if (index >= pixel_count()) {
     throw Error("G-buffer pixel index " + std::to_string(index) + " is out of range (" +

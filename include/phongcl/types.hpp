@@ -88,6 +88,9 @@ struct PHONGCL_API GBuffer {
   void set_pixel(std::size_t index, Vec3 position, Vec3 normal, int32_t material_index = 0);
   // Whether every plane holds width * height values (the material plane may be empty).
   bool planes_match_size() const;
+  // Rows [first_row, first_row + row_count) as a G-buffer of their own (a band of the
+  // frame), colour passes and name included.
+  GBuffer rows(int first_row, int row_count) const;
 };
 
 // A shaded image as planes of floats, one plane per named channel, each width*height
