@@ -4,6 +4,8 @@
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
+#include <mutex>
+#include <set>
 #include <vector>
 
 #ifdef PHONGCL_HAVE_MPI
@@ -25,7 +27,10 @@ bool started_by_mpirun() {
 
 MpiJob::MpiJob(int& argc, char**& argv) {
   if (!started_by_mpirun()) return;
-  MPI_Init(&argc, &argv);
+  // Funneled: the tool has threads of its own (loading, saving, PoCL's), but only the
+  // main thread calls MPI.
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
   initialized_ = true;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
@@ -46,29 +51,40 @@ int render_frames_over_ranks(const MpiJob& job, DeviceGroup& devices,
   if (job.rank() == 0) shared[0] = shared[1] = 0;
   MPI_Barrier(MPI_COMM_WORLD);
   MPI_Win_lock_all(0, window);
-  int failed_frame = INT_MAX, frames_done = 0;
-  std::string message;
-  for (;;) {
-    const long one = 1;
+  // Each rank runs one sequence (loading its next frame while it shades one and writes
+  // the one before), taking frame numbers from the counter; none once a rank has failed.
+  const long one = 1;
+  std::mutex mutex;
+  std::set<int> unfinished;  // taken and not yet written
+  int frames_done = 0;
+  SequenceOptions shared_out = sequence;
+  shared_out.next_frame = [&]() -> int {
     long taken = 0, failed = 0;
     MPI_Fetch_and_op(&one, &taken, MPI_LONG, 0, 0, MPI_SUM, window);
     MPI_Fetch_and_op(&one, &failed, MPI_LONG, 0, 1, MPI_NO_OP, window);  // a read
     MPI_Win_flush(0, window);
     const long frame = sequence.first_frame + taken;
-    if (failed != 0 || frame > sequence.last_frame) break;
-    SequenceOptions one_frame = sequence;
-    one_frame.first_frame = one_frame.last_frame = int(frame);
-    one_frame.progress = nullptr;
-    try {
-      render_sequence(devices, one_frame);
-      ++frames_done;
-    } catch (const Error& error) {
-      failed_frame = int(frame);
-      message = error.what();
-      MPI_Accumulate(&one, 1, MPI_LONG, 0, 1, 1, MPI_LONG, MPI_SUM, window);
-      MPI_Win_flush(0, window);
-      break;
-    }
+    if (failed != 0 || frame > sequence.last_frame) return sequence.last_frame + 1;
+    std::lock_guard<std::mutex> lock(mutex);
+    unfinished.insert(int(frame));
+    return int(frame);
+  };
+  shared_out.frame_written = [&](int frame, const Image& image, const ShadeStats& stats) {
+    if (sequence.frame_written) sequence.frame_written(frame, image, stats);
+    std::lock_guard<std::mutex> lock(mutex);
+    unfinished.erase(frame);
+    ++frames_done;
+  };
+  int failed_frame = INT_MAX;
+  std::string message;
+  try {
+    render_sequence(devices, shared_out);
+  } catch (const Error& error) {
+    // The frame that failed is the first this rank took and did not write.
+    failed_frame = unfinished.empty() ? sequence.first_frame : *unfinished.begin();
+    message = error.what();
+    MPI_Accumulate(&one, 1, MPI_LONG, 0, 1, 1, MPI_LONG, MPI_SUM, window);
+    MPI_Win_flush(0, window);
   }
   MPI_Win_unlock_all(window);
   MPI_Win_free(&window);

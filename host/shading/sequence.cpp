@@ -138,26 +138,34 @@ void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence) {
   ShadeStats frame_stats;
   if (shade.stats != nullptr) shade.stats = &frame_stats;
 
-  FrameInput current = loader.load(sequence.first_frame);
+  // The frames in order, or as next_frame hands them out.
+  int counter = sequence.first_frame;
+  auto take = [&] { return sequence.next_frame ? sequence.next_frame() : counter++; };
+  auto in_range = [&](int f) { return f >= sequence.first_frame && f <= sequence.last_frame; };
+  int frame = take();
+  if (!in_range(frame)) return;
+  FrameInput current = loader.load(frame);
   std::future<void> previous_save;
-  for (int frame = sequence.first_frame; frame <= sequence.last_frame; ++frame) {
+  int frames_done = 0;
+  for (;;) {
+    const int next = take();
     std::future<FrameInput> next_load;
-    if (frame < sequence.last_frame) {
-      next_load = std::async(std::launch::async, &FrameLoader::load, &loader, frame + 1);
-    }
+    if (in_range(next)) next_load = std::async(std::launch::async, &FrameLoader::load, &loader, next);
     Image image = devices.shade(*current.gbuffer, *current.scene, shade);
     if (previous_save.valid()) {
       previous_save.get();
-      if (sequence.progress) sequence.progress(frame - sequence.first_frame, frame_count);
+      if (sequence.progress) sequence.progress(++frames_done, frame_count);
     }
     previous_save = std::async(std::launch::async, save, std::move(image), frame, frame_stats);
     if (sequence.shade.stats != nullptr) *sequence.shade.stats = frame_stats;  // the last frame's
     // A failed load of frame k+1 is reported after frame k is written (the future of
     // previous_save waits in its destructor), as a frame-by-frame run would leave it.
-    if (next_load.valid()) current = next_load.get();
+    if (!next_load.valid()) break;
+    current = next_load.get();
+    frame = next;
   }
   previous_save.get();
-  if (sequence.progress) sequence.progress(frame_count, frame_count);
+  if (sequence.progress) sequence.progress(++frames_done, frame_count);
 }
 
 }  // namespace phongcl

@@ -38,6 +38,10 @@ struct SequenceOptions {
   // Called once per frame after its image is written, with the image and its statistics
   // (filled in only when `shade.stats` is not null), from the thread that saved it.
   std::function<void(int frame, const Image& image, const ShadeStats& stats)> frame_written;
+  // Where set, the frames are those it returns, one call per frame (from the calling
+  // thread, while the frame before is shaded), until it returns one outside first..last:
+  // how several processes share out a range (mpirun). Unset: first..last in order.
+  std::function<int()> next_frame;
 };
 
 PHONGCL_API void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence);
