@@ -6,8 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <type_traits>
 #include <phongcl/error.hpp>
+#include <type_traits>
 #include <vector>
 
 namespace phongcl::bench {
@@ -115,9 +115,9 @@ inline LightShape shape_of(const Light& light) {
   shape.directional = light.type == LightType::directional;
   shape.spot = light.type == LightType::spot;
   shape.attenuated = !shape.directional && light.has_attenuation();
-  const float length = std::sqrt(light.direction[0] * light.direction[0] +
-                                 light.direction[1] * light.direction[1] +
-                                 light.direction[2] * light.direction[2]);
+  const float length =
+      std::sqrt(light.direction[0] * light.direction[0] + light.direction[1] * light.direction[1] +
+                light.direction[2] * light.direction[2]);
   for (int c = 0; c < 3; ++c) {
     shape.axis[c] = light.direction[c] / length;
     shape.attenuation[c] = light.attenuation[c];

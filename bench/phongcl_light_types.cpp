@@ -26,8 +26,8 @@ struct Row {
   double max_rel_error = 0;
 };
 
-phongcl::SceneAndGBuffer scene_of(int size, int lights, phongcl::LightType type,
-                                  bool attenuated, bool passes) {
+phongcl::SceneAndGBuffer scene_of(int size, int lights, phongcl::LightType type, bool attenuated,
+                                  bool passes) {
   phongcl::SyntheticOptions options;
   options.width = options.height = size;
   options.light_count = lights;
@@ -40,8 +40,9 @@ phongcl::SceneAndGBuffer scene_of(int size, int lights, phongcl::LightType type,
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"phongcl_light_types: each light type, attenuation and colour passes against "
-               "point lights"};
+  CLI::App app{
+      "phongcl_light_types: each light type, attenuation and colour passes against "
+      "point lights"};
   int size = 512, lights = 64, repeat = 7;
   std::string out = "bench/results/light_types.json";
   app.add_option("--size", size, "width and height")->check(CLI::PositiveNumber);
@@ -61,18 +62,24 @@ int main(int argc, char** argv) {
     };
     // Spot lights hang low (make_synthetic) and culling drops most of their pairs; the
     // unculled row measures what the cone itself costs in the kernel.
-    const Kind kinds[] = {{"point", LightType::point, false, false},
-                          {"point, attenuated", LightType::point, true, false},
-                          {"directional", LightType::directional, false, false},
-                          {"spot", LightType::spot, false, false},
-                          {"spot, not culled", LightType::spot, false, false, phongcl::Culling::never},
-                          {"spot, attenuated", LightType::spot, true, false},
-                          {"point, colour passes", LightType::point, false, true}};
+    const Kind kinds[] = {
+        {"point", LightType::point, false, false},
+        {"point, attenuated", LightType::point, true, false},
+        {"directional", LightType::directional, false, false},
+        {"spot", LightType::spot, false, false},
+        {"spot, not culled", LightType::spot, false, false, phongcl::Culling::never},
+        {"spot, attenuated", LightType::spot, true, false},
+        {"point, colour passes", LightType::point, false, true}};
     std::vector<Row> rows;
     for (phongcl::Mode mode : {phongcl::Mode::precise, phongcl::Mode::fast}) {
       for (const Kind& kind : kinds) {
-        rows.push_back({kind.name, scene_of(size, lights, kind.type, kind.attenuated, kind.passes),
-                        mode, kind.culling, {}, {}, 0});
+        rows.push_back({kind.name,
+                        scene_of(size, lights, kind.type, kind.attenuated, kind.passes),
+                        mode,
+                        kind.culling,
+                        {},
+                        {},
+                        0});
       }
     }
     for (Row& row : rows) {  // warm-up (builds the program) and the error
@@ -81,10 +88,9 @@ int main(int argc, char** argv) {
       phongcl::ShadeOptions options;
       options.mode = row.mode;
       options.culling = row.culling;
-      row.max_rel_error =
-          phongcl::compare_images(context.shade(row.input.gbuffer, row.input.scene, options),
-                                  reference)
-              .max_relative;
+      row.max_rel_error = phongcl::compare_images(
+                              context.shade(row.input.gbuffer, row.input.scene, options), reference)
+                              .max_relative;
     }
     for (int round = 0; round < repeat; ++round) {
       for (Row& row : rows) {
@@ -95,7 +101,8 @@ int main(int argc, char** argv) {
         const phongcl::Image image = context.shade(row.input.gbuffer, row.input.scene, options);
         row.whole.push_back(
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-        row.kernel.push_back(context.time_shade(row.input.gbuffer, row.input.scene, options, 1).front());
+        row.kernel.push_back(
+            context.time_shade(row.input.gbuffer, row.input.scene, options, 1).front());
       }
     }
     std::printf("%dx%d, %d lights, median of %d rounds, device %s\n", size, size, lights, repeat,
@@ -120,7 +127,9 @@ int main(int argc, char** argv) {
                        {"max_rel_error", row.max_rel_error}});
     }
     std::ofstream file(out);
-    file << nlohmann::json{{"size", size}, {"lights", lights}, {"device", context.device().name},
+    file << nlohmann::json{{"size", size},
+                           {"lights", lights},
+                           {"device", context.device().name},
                            {"rows", table}}
                 .dump(2)
          << "\n";

@@ -43,8 +43,8 @@ double sampled_error(const phongcl::SceneAndGBuffer& input, const phongcl::Image
         const std::size_t i = pixels[k];
         const phongcl::Vec3 p{g.position_x[i], g.position_y[i], g.position_z[i]};
         const phongcl::Vec3 n{g.normal_x[i], g.normal_y[i], g.normal_z[i]};
-        truth[k] = phongcl::testing::reference_pixel(p, n, input.scene.materials[0], input.scene)
-                       .total();
+        truth[k] =
+            phongcl::testing::reference_pixel(p, n, input.scene.materials[0], input.scene).total();
       }
     });
   }
@@ -100,7 +100,8 @@ int main(int argc, char** argv) {
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
       }
       const double error = sampled_error(input, image, samples);
-      const double per_pair = stats.seconds_kernel / double(std::max<std::uint64_t>(1, stats.pairs_evaluated));
+      const double per_pair =
+          stats.seconds_kernel / double(std::max<std::uint64_t>(1, stats.pairs_evaluated));
       const double floor = std::sqrt(double(lights) / options.density);
       std::printf("%10d %8.1f %10.3f %9.3f %9.3f %8d %14llu %12.3f %10.2g\n", lights, floor,
                   phongcl::median(whole), stats.seconds_kernel, stats.seconds_cull, stats.tile_size,
@@ -118,7 +119,8 @@ int main(int argc, char** argv) {
                       {"samples", samples}});
     }
     std::ofstream file(out);
-    file << nlohmann::json{{"size", size}, {"device", context.device().name}, {"rows", rows}}.dump(2)
+    file << nlohmann::json{{"size", size}, {"device", context.device().name}, {"rows", rows}}.dump(
+                2)
          << "\n";
     if (!file) throw phongcl::Error(out + ": cannot write the JSON table");
   } catch (const std::exception& error) {

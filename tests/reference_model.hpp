@@ -53,8 +53,8 @@ inline ReferenceParts reference_pixel(const Vec3& position, const Vec3& raw_norm
   for (const Light& light : scene.lights) {
     const bool directional = light.type == LightType::directional;
     // A directional light: l = -direction everywhere (distance: unused but non-zero).
-    const Vec3d to_light = directional ? scale(to_double(light.direction), -1)
-                                       : sub(to_double(light.position), p);
+    const Vec3d to_light =
+        directional ? scale(to_double(light.direction), -1) : sub(to_double(light.position), p);
     const double distance = length(to_light);
     double diffuse = 0, specular = 0;
     if (distance > 0) {
@@ -77,14 +77,17 @@ inline ReferenceParts reference_pixel(const Vec3& position, const Vec3& raw_norm
         }
         if (!directional) {
           const std::array<float, 3>& att = light.attenuation;
-          factor /= double(att[0]) + double(att[1]) * distance + double(att[2]) * distance * distance;
+          factor /=
+              double(att[0]) + double(att[1]) * distance + double(att[2]) * distance * distance;
         }
         if (light.type == LightType::spot) {
-          const Vec3d axis = scale(to_double(light.direction), 1 / length(to_double(light.direction)));
+          const Vec3d axis =
+              scale(to_double(light.direction), 1 / length(to_double(light.direction)));
           const double cd = -dot(axis, l);
           const double cos_outer = std::cos(double(light.outer_cone_angle));
           const double cos_inner = std::cos(double(light.inner_cone_angle));
-          const double t = std::clamp((cd - cos_outer) / std::max(1e-3, cos_inner - cos_outer), 0.0, 1.0);
+          const double t =
+              std::clamp((cd - cos_outer) / std::max(1e-3, cos_inner - cos_outer), 0.0, 1.0);
           factor *= t * t;
         }
         diffuse *= factor;

@@ -56,8 +56,7 @@ int main(int argc, char** argv) {
     typed.scene.materials[0].diffuse_pass = "DiffCol";
     typed.scene.materials[0].specular_pass = "GlossCol";
 
-    const SceneAndGBuffer* const inputs[] = {&demo, &synthetic, &matte, &integer_shininess,
-                                             &typed};
+    const SceneAndGBuffer* const inputs[] = {&demo, &synthetic, &matte, &integer_shininess, &typed};
     Context context;
     std::printf("device: %s\n", context.device().name.c_str());
     int failures = 0;

@@ -204,7 +204,8 @@ TEST_F(BadInput, MissingColourPass) {
 TEST_F(BadInput, BadLightTypeValuesNameTheLightAndTheKey) {
   const std::pair<std::function<void(json&)>, const char*> cases[] = {
       {[](json& s) {
-         s["lights"][0] = {{"type", "directional"}, {"direction", {0, 0, 0}}, {"intensity", {1, 1, 1}}};
+         s["lights"][0] = {
+             {"type", "directional"}, {"direction", {0, 0, 0}}, {"intensity", {1, 1, 1}}};
        },
        "lights[0].direction must not be zero"},
       {[](json& s) {
@@ -219,9 +220,13 @@ TEST_F(BadInput, BadLightTypeValuesNameTheLightAndTheKey) {
          s["lights"][0]["outer_cone_angle"] = 0.5;
        },
        "lights[0].outer_cone_angle must be greater than inner_cone_angle"},
-      {[](json& s) { s["lights"][0]["attenuation"] = {0, 0, 0}; },
+      {[](json& s) {
+         s["lights"][0]["attenuation"] = {0, 0, 0};
+       },
        "lights[0].attenuation must not be all 0"},
-      {[](json& s) { s["lights"][0]["attenuation"] = {1, -0.5, 0}; },
+      {[](json& s) {
+         s["lights"][0]["attenuation"] = {1, -0.5, 0};
+       },
        "lights[0].attenuation must be >= 0"},
   };
   int k = 0;

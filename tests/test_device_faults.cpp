@@ -89,8 +89,7 @@ TEST_F(DeviceFaults, AnOutputBeyondTheLargestDeviceBufferIsRefusedBeforeAllocati
   // planes) needs 7.7 MiB in one buffer. The shade is refused with one line saying so,
   // and nothing is written; a small image still shades.
   const std::string env = std::string("ASAN_OPTIONS=$ASAN_OPTIONS:verify_asan_link_order=0 ") +
-                          "PHONGCL_SHIM_MAX_ALLOC_BYTES=1048576 LD_PRELOAD=" +
-                          PHONGCL_NO_FP64_SHIM;
+                          "PHONGCL_SHIM_MAX_ALLOC_BYTES=1048576 LD_PRELOAD=" + PHONGCL_NO_FP64_SHIM;
   const std::string out = (dir_ / "demo.png").string();
   const ToolResult result = run_tool("demo --out " + out, dir_, env);
   EXPECT_EQ(result.exit_code, 1) << result.err;

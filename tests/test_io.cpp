@@ -530,7 +530,7 @@ TEST_F(IoTest, GBufferBlenderMaterialIndexAndColourPasses) {
   for (int i = 0; i < 4; ++i) {
     const float f = float(i);
     const std::vector<float> px = {0.3f + f, 0.2f + f, 0.1f + f, 0.6f, 0.5f, 0.4f, float(i % 3),
-                                   0, 0, 1, f, 0, 0};
+                                   0,        0,        1,        f,    0,    0};
     pixels.insert(pixels.end(), px.begin(), px.end());
   }
   write_exr(path("blender.exr"), 2, 2, channels, pixels);
@@ -546,8 +546,8 @@ TEST_F(IoTest, GBufferBlenderMaterialIndexAndColourPasses) {
       phongcl::load_gbuffer(path("blender.exr"), {}, {"DiffCol", "GlossCol"});
   EXPECT_EQ(both.colour_passes.at("GlossCol").r, (std::vector<float>(4, 0.4f)));
 
-  expect_error([&] { phongcl::load_gbuffer(path("blender.exr"), {}, {"Emit"}); },
-               "blender.exr: ", "no colour pass 'Emit' (channels Emit.R/G/B or <layer>.Emit.R/G/B)");
+  expect_error([&] { phongcl::load_gbuffer(path("blender.exr"), {}, {"Emit"}); }, "blender.exr: ",
+               "no colour pass 'Emit' (channels Emit.R/G/B or <layer>.Emit.R/G/B)");
 
   // save_gbuffer writes the passes, and they read back.
   phongcl::save_gbuffer(both, path("again.exr"));

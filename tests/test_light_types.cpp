@@ -100,8 +100,8 @@ TEST_P(LightTypes, SpotConeGivesTheSmoothstepOfTheSpecification) {
   const double angle = 0.3, inner = 0.2, outer = 0.4;
   const float x = float(3 * std::tan(angle));
   const GBuffer pixel = one_pixel({x, 0, 0}, {0, 0, 1});
-  const Scene scene = one_light_scene(spot({0, 0, 3}, {0, 0, -1}, float(inner), float(outer)), 1,
-                                      {x, 0, 5});
+  const Scene scene =
+      one_light_scene(spot({0, 0, 3}, {0, 0, -1}, float(inner), float(outer)), 1, {x, 0, 5});
   const double t = (std::cos(angle) - std::cos(outer)) / (std::cos(inner) - std::cos(outer));
   // l and k . v: the light seen from the pixel along (-x, 0, 3).
   const double cn = 3 / std::hypot(double(x), 3.0);
@@ -123,8 +123,8 @@ TEST_P(LightTypes, InverseSquareAttenuation) {
   expect_rgb_near(shade_one(pixel, one_light_scene(light, 8), GetParam()), expected(1, 1, 0.25),
                   GetParam());
   light.attenuation = {0.5f, 0.25f, 0.125f};  // 1 / (0.5 + 0.5 + 0.5)
-  expect_rgb_near(shade_one(pixel, one_light_scene(light, 8), GetParam()),
-                  expected(1, 1, 1 / 1.5), GetParam());
+  expect_rgb_near(shade_one(pixel, one_light_scene(light, 8), GetParam()), expected(1, 1, 1 / 1.5),
+                  GetParam());
 }
 
 // Every light type at once, several materials, against the C++ double model.
@@ -163,8 +163,8 @@ TEST_P(LightTypes, MixedScenesMeetTheBound) {
   for (std::uint32_t seed : {1u, 2u}) {
     const Scene scene = mixed_scene(40, seed);
     const GBuffer gbuffer = random_gbuffer(37, 23, int(scene.materials.size()), seed);
-    const ErrorStats error =
-        compare_images(shared_context().shade(gbuffer, scene, GetParam()), reference_shade(gbuffer, scene));
+    const ErrorStats error = compare_images(shared_context().shade(gbuffer, scene, GetParam()),
+                                            reference_shade(gbuffer, scene));
     EXPECT_LE(error.max_relative, relative_bound(GetParam()))
         << "seed " << seed << ", worst pixel " << error.worst_pixel;
     EXPECT_EQ(error.non_finite, 0u);
@@ -191,8 +191,8 @@ TEST_P(LightTypes, ColourPassesMultiplyTheCoefficientsPerPixel) {
   scene.materials[1].specular_pass = "GlossCol";
   scene.materials[2].ambient_pass = "Emit";
   scene.materials[3].specular_pass = "DiffCol";
-  const ErrorStats error =
-      compare_images(shared_context().shade(gbuffer, scene, GetParam()), reference_shade(gbuffer, scene));
+  const ErrorStats error = compare_images(shared_context().shade(gbuffer, scene, GetParam()),
+                                          reference_shade(gbuffer, scene));
   EXPECT_LE(error.max_relative, relative_bound(GetParam())) << "worst pixel " << error.worst_pixel;
 
   // Every material naming the same pass: its planes are read as they are.
@@ -321,7 +321,8 @@ TEST(LightTypes, AMissingColourPassIsAnErrorNamingThePassAndTheGBuffer) {
     shared_context().shade(pixel, scene);
     ADD_FAILURE() << "no error";
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "g.exr: no colour pass 'DiffCol', which materials[0].diffuse_pass names");
+    EXPECT_STREQ(e.what(),
+                 "g.exr: no colour pass 'DiffCol', which materials[0].diffuse_pass names");
   }
 }
 

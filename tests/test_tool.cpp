@@ -97,9 +97,9 @@ TEST_F(Tool, DemoWritesAPngAndItsInputs) {
 TEST_F(Tool, LightTypeDemosRenderAgainFromTheirFilesWithTheirColourPasses) {
   for (const char* type : {"directional", "spot", "point"}) {
     const std::string name = std::string("light_") + type;
-    const ToolRun result = run("demo --light-type " + std::string(type) + " --out " +
-                               path(name + ".png") + " --gbuffer-out " + path(name + "_g.exr") +
-                               " --scene-out " + path(name + "_s.json"));
+    const ToolRun result =
+        run("demo --light-type " + std::string(type) + " --out " + path(name + ".png") +
+            " --gbuffer-out " + path(name + "_g.exr") + " --scene-out " + path(name + "_s.json"));
     ASSERT_EQ(result.exit_code, 0) << result.err;
     // The G-buffer holds the DiffCol and GlossCol passes the scene names; render reads them.
     const ToolRun again =

@@ -125,9 +125,9 @@ int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices,
     // Bands of whole 16-row steps (whole culling tiles and vectors), the rest to the last.
     const int steps = (gbuffer.height + 15) / 16;
     first_row = std::min(gbuffer.height, steps * job.rank() / job.size() * 16);
-    const int end_row =
-        job.rank() + 1 == job.size() ? gbuffer.height
-                                     : std::min(gbuffer.height, steps * (job.rank() + 1) / job.size() * 16);
+    const int end_row = job.rank() + 1 == job.size()
+                            ? gbuffer.height
+                            : std::min(gbuffer.height, steps * (job.rank() + 1) / job.size() * 16);
     rows = end_row - first_row;
     validate_material_indices(gbuffer, scene.materials.size());  // names the frame's pixel
     band_image = devices.shade(gbuffer.rows(first_row, rows), scene, options);
@@ -182,8 +182,9 @@ int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices,
 
 MpiJob::MpiJob(int&, char**&) {
   if (started_by_mpirun()) {
-    std::fprintf(stderr, "phongcl: started by mpirun, but built without MPI (install "
-                         "libopenmpi-dev and build again); running as one process\n");
+    std::fprintf(stderr,
+                 "phongcl: started by mpirun, but built without MPI (install "
+                 "libopenmpi-dev and build again); running as one process\n");
   }
 }
 

@@ -114,7 +114,6 @@ bool has_extension(const std::string& path, const std::string& extension) {
   return actual == extension;
 }
 
-
 // "512x256" -> {512, 256}
 std::pair<int, int> parse_size(const std::string& text) {
   int width = 0, height = 0;
@@ -519,7 +518,8 @@ int main(int argc, char** argv) {
         options.light_range = light_range;
         options.floor_size = floor_size;
         options.light_type = parse_light_type(light_type);
-        if (!attenuation.empty()) options.attenuation = {attenuation[0], attenuation[1], attenuation[2]};
+        if (!attenuation.empty())
+          options.attenuation = {attenuation[0], attenuation[1], attenuation[2]};
         options.colour_passes = colour_passes;
         phongcl::SceneAndGBuffer made = phongcl::make_synthetic(options);
         input = {std::move(made.gbuffer), std::move(made.scene), "synthetic " + synthetic};

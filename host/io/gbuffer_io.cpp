@@ -101,7 +101,6 @@ struct Source {
   detail::PlaneTarget plane;
 };
 
-
 }  // namespace
 
 GBuffer load_gbuffer(const std::string& path, const Limits& limits,
@@ -149,8 +148,8 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits,
         }
       }
       if (partial) throw;
-      throw Error(path + ": no colour pass '" + pass + "' (channels " + pass + ".R/G/B or <layer>." +
-                  pass + ".R/G/B), which the scene's materials name");
+      throw Error(path + ": no colour pass '" + pass + "' (channels " + pass +
+                  ".R/G/B or <layer>." + pass + ".R/G/B), which the scene's materials name");
     }
   }
 
@@ -185,7 +184,8 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits,
   for (std::size_t k = 0; k < passes.size(); ++k) {
     GBuffer::ColourPass& planes = gbuffer.colour_passes[colour_passes[k]];
     std::vector<float>* rgb[3] = {&planes.r, &planes.g, &planes.b};
-    for (std::size_t axis = 0; axis < 3; ++axis) add(passes[k].subimage, passes[k].channel[axis], *rgb[axis]);
+    for (std::size_t axis = 0; axis < 3; ++axis)
+      add(passes[k].subimage, passes[k].channel[axis], *rgb[axis]);
   }
 
   // Read each run of adjacent needed channels at once: one pass over the file for the usual
@@ -210,7 +210,8 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits,
     const int begin = sources[first].channel;
     std::vector<detail::PlaneTarget> planes;  // one per channel of the run
     for (std::size_t i = first; i < last; ++i) {
-      if (i == first || sources[i].channel != sources[i - 1].channel) planes.push_back(sources[i].plane);
+      if (i == first || sources[i].channel != sources[i - 1].channel)
+        planes.push_back(sources[i].plane);
     }
     detail::read_planes(*input, path, s, begin, sources[last - 1].channel + 1, planes);
     for (std::size_t i = first + 1; i < last; ++i) {

@@ -54,8 +54,8 @@ struct PlaneTarget {
 // besides the planes only one strip of pixels is held at a time. Throws Error naming
 // `path` when the pixels cannot be read (a truncated or corrupt file) or the image is deep
 // or volumetric.
-void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin,
-                 int end, const std::vector<PlaneTarget>& planes);
+void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin, int end,
+                 const std::vector<PlaneTarget>& planes);
 
 // Writes every channel of `image` as a single-part float32 OpenEXR file with the given
 // compression ("zip", "piz", "dwaa", "none"), in strips of rows, under a temporary name

@@ -124,8 +124,8 @@ int strip_rows(std::size_t width, std::size_t channels) {
   return int(std::clamp<std::size_t>(rows, 32, 256));
 }
 
-void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin,
-                 int end, const std::vector<PlaneTarget>& planes) {
+void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin, int end,
+                 const std::vector<PlaneTarget>& planes) {
   const OIIO::ImageSpec spec = input.spec(subimage, 0);
   if (spec.deep || spec.depth > 1) throw Error(path + ": deep and volume images are not supported");
   if (spec.width <= 0 || spec.height <= 0 || begin < 0 || end <= begin || end > spec.nchannels ||
@@ -135,7 +135,8 @@ void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage,
   const std::size_t width = std::size_t(spec.width);
   const std::size_t count = std::size_t(end - begin);
   // The byte counts too, so that OpenImageIO's own arithmetic on them cannot overflow.
-  const std::size_t n = checked_multiply(width, std::size_t(spec.height), path, "the pixel data size");
+  const std::size_t n =
+      checked_multiply(width, std::size_t(spec.height), path, "the pixel data size");
   checked_multiply(checked_multiply(n, count, path, "the pixel data size"), sizeof(float), path,
                    "the pixel data size");
   const int strip_height = std::min(strip_rows(width, count), spec.height);
@@ -167,7 +168,8 @@ void write_float_exr(const Image& image, const std::string& path, const std::str
   const char* const compressions[] = {"zip", "piz", "dwaa", "none"};
   if (std::find(std::begin(compressions), std::end(compressions), compression) ==
       std::end(compressions)) {
-    throw Error(path + ": unknown compression '" + compression + "' (expected zip, piz, dwaa or none)");
+    throw Error(path + ": unknown compression '" + compression +
+                "' (expected zip, piz, dwaa or none)");
   }
   const std::size_t width = std::size_t(image.width);
   const std::size_t count = image.channels.size();
@@ -201,7 +203,8 @@ void write_float_exr(const Image& image, const std::string& path, const std::str
         throw Error(path + ": cannot write (" + detail::one_line(out->geterror()) + ")");
       }
     }
-    if (!out->close()) throw Error(path + ": cannot write (" + detail::one_line(out->geterror()) + ")");
+    if (!out->close())
+      throw Error(path + ": cannot write (" + detail::one_line(out->geterror()) + ")");
   });
 }
 

@@ -158,8 +158,7 @@ class SceneReader {
       } else if (type == "spot") {
         l.type = LightType::spot;
       } else if (type != "point") {
-        fail(path + ".type must be \"point\", \"directional\" or \"spot\" (got \"" + type +
-             "\")");
+        fail(path + ".type must be \"point\", \"directional\" or \"spot\" (got \"" + type + "\")");
       }
     }
     // Keys that belong to another type are refused by name, like typos.

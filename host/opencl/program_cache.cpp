@@ -1,8 +1,5 @@
 #include "program_cache.hpp"
 
-#include <phongcl/context.hpp>
-#include <phongcl/testing/measure.hpp>
-
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
@@ -10,6 +7,7 @@
 #include <map>
 #include <mutex>
 #include <phongcl/context.hpp>
+#include <phongcl/testing/measure.hpp>
 #include <tuple>
 
 namespace phongcl {

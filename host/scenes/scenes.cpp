@@ -198,12 +198,16 @@ SceneAndGBuffer make_synthetic(const SyntheticOptions& options) {
     GBuffer::ColourPass& diffuse = g.colour_passes["DiffCol"];
     GBuffer::ColourPass& gloss = g.colour_passes["GlossCol"];
     for (GBuffer::ColourPass* pass : {&diffuse, &gloss}) {
-      for (std::vector<float>* plane : {&pass->r, &pass->g, &pass->b}) plane->assign(g.pixel_count(), 1);
+      for (std::vector<float>* plane : {&pass->r, &pass->g, &pass->b})
+        plane->assign(g.pixel_count(), 1);
     }
     for (std::size_t i = 0; i < g.pixel_count(); ++i) {
       const bool on_floor = g.position_y[i] == 0;
-      const bool dark = (int(std::floor(g.position_x[i])) + int(std::floor(g.position_z[i]))) % 2 != 0;
-      const Rgb colour = !on_floor ? Rgb{0.6f, 0.8f, 1.0f} : dark ? Rgb{0.9f, 0.35f, 0.2f} : Rgb{1, 1, 1};
+      const bool dark =
+          (int(std::floor(g.position_x[i])) + int(std::floor(g.position_z[i]))) % 2 != 0;
+      const Rgb colour = !on_floor ? Rgb{0.6f, 0.8f, 1.0f}
+                         : dark    ? Rgb{0.9f, 0.35f, 0.2f}
+                                   : Rgb{1, 1, 1};
       diffuse.r[i] = colour[0];
       diffuse.g[i] = colour[1];
       diffuse.b[i] = colour[2];
@@ -218,7 +222,8 @@ SceneAndGBuffer make_light_field(const LightFieldOptions& options) {
   const float side = std::sqrt(float(options.light_count) / options.density);
   Scene& scene = field.scene;
   scene.observer = {0, 2 * side, 0};
-  scene.materials = {{"floor", {0.002f, 0.002f, 0.002f}, {0.6f, 0.55f, 0.5f}, {0.3f, 0.3f, 0.3f}, 16}};
+  scene.materials = {
+      {"floor", {0.002f, 0.002f, 0.002f}, {0.6f, 0.55f, 0.5f}, {0.3f, 0.3f, 0.3f}, 16}};
   std::mt19937 rng(options.seed);
   scene.lights.reserve(std::size_t(options.light_count));
   for (int m = 0; m < options.light_count; ++m) {
@@ -238,8 +243,10 @@ SceneAndGBuffer make_light_field(const LightFieldOptions& options) {
       const float px = ((float(x) + 0.5f) / float(options.width) - 0.5f) * side;
       const float pz = ((float(y) + 0.5f) / float(options.height) - 0.5f) * side;
       const float h = 0.04f * (std::sin(3 * px) * std::cos(2.5f * pz) + std::sin(1.3f * (px + pz)));
-      const float dx = 0.04f * (3 * std::cos(3 * px) * std::cos(2.5f * pz) + 1.3f * std::cos(1.3f * (px + pz)));
-      const float dz = 0.04f * (-2.5f * std::sin(3 * px) * std::sin(2.5f * pz) + 1.3f * std::cos(1.3f * (px + pz)));
+      const float dx =
+          0.04f * (3 * std::cos(3 * px) * std::cos(2.5f * pz) + 1.3f * std::cos(1.3f * (px + pz)));
+      const float dz = 0.04f * (-2.5f * std::sin(3 * px) * std::sin(2.5f * pz) +
+                                1.3f * std::cos(1.3f * (px + pz)));
       g.set_pixel(std::size_t(y) * std::size_t(options.width) + std::size_t(x), {px, h, pz},
                   {-dx, 1, -dz});
     }

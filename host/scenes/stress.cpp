@@ -382,8 +382,9 @@ std::vector<StressCase> stress_cases() {
     c.scene.lights.clear();
     for (int m = 0; m < 65536; ++m) {
       const float power = 3.0f / 65536;
-      Light light{{uniform(rng, -4, 4), uniform(rng, -4, 4), uniform(rng, 0.5f, 5)},
-                  {power * uniform(rng, 0, 1), power * uniform(rng, 0, 1), power * uniform(rng, 0, 1)}};
+      Light light{
+          {uniform(rng, -4, 4), uniform(rng, -4, 4), uniform(rng, 0.5f, 5)},
+          {power * uniform(rng, 0, 1), power * uniform(rng, 0, 1), power * uniform(rng, 0, 1)}};
       light.type = LightType::spot;
       light.direction = {uniform(rng, -1, 1), uniform(rng, -1, 1), -1};
       light.outer_cone_angle = uniform(rng, 0.1f, 1.5f);

@@ -68,7 +68,9 @@ struct KernelConfig {
 
 // The colour pass a material names for ka (kind 0), kd (1) or ks (2); empty: none.
 const std::string& pass_of(const Material& material, int kind) {
-  return kind == 0 ? material.ambient_pass : kind == 1 ? material.diffuse_pass : material.specular_pass;
+  return kind == 0   ? material.ambient_pass
+         : kind == 1 ? material.diffuse_pass
+                     : material.specular_pass;
 }
 
 bool any_pass_of_kind(const Scene& scene, int kind) {
@@ -98,12 +100,16 @@ KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene,
   if (aov) options += " -DWITH_AOV";
   // Each light type and factor only where the scene has it: a scene of point lights runs
   // the light loop it always ran.
-  auto any_light = [&](auto predicate) { return std::any_of(lights.begin(), lights.end(), predicate); };
+  auto any_light = [&](auto predicate) {
+    return std::any_of(lights.begin(), lights.end(), predicate);
+  };
   if (any_light([](const Light& l) { return l.type == LightType::directional; })) {
     options += " -DDIRECTIONAL_LIGHTS";
   }
-  if (any_light([](const Light& l) { return l.type == LightType::spot; })) options += " -DSPOT_LIGHTS";
-  if (any_light([](const Light& l) { return l.type != LightType::directional && l.has_attenuation(); })) {
+  if (any_light([](const Light& l) { return l.type == LightType::spot; }))
+    options += " -DSPOT_LIGHTS";
+  if (any_light(
+          [](const Light& l) { return l.type != LightType::directional && l.has_attenuation(); })) {
     options += " -DATTENUATION";
   }
   const char* pass_options[3] = {" -DAMBIENT_PASS", " -DDIFFUSE_PASS", " -DSPECULAR_PASS"};
@@ -166,11 +172,11 @@ PackedScene pack_scene(const Scene& scene) {
     const double outer = one_minus_cos(light.outer_cone_angle);
     const double scale = 1 / std::max(1e-3, outer - one_minus_cos(light.inner_cone_angle));
     const float outer_hi = float(outer), scale_hi = float(scale);
-    packed.shapes.insert(packed.shapes.end(),
-                         {light.direction[0], light.direction[1], light.direction[2], outer_hi,
-                          float(outer - outer_hi), scale_hi, light.attenuation[0],
-                          light.attenuation[1], light.attenuation[2], float(scale - scale_hi),
-                          0.0f, 0.0f});
+    packed.shapes.insert(
+        packed.shapes.end(),
+        {light.direction[0], light.direction[1], light.direction[2], outer_hi,
+         float(outer - outer_hi), scale_hi, light.attenuation[0], light.attenuation[1],
+         light.attenuation[2], float(scale - scale_hi), 0.0f, 0.0f});
     packed.kept_lights.push_back(light);
   }
   if (packed.lights.empty()) {  // no zero-size buffers
@@ -334,8 +340,11 @@ void Context::Impl::check_device_memory(const Job& job, const GBuffer& gbuffer,
   const std::uint64_t lists =
       (job.tiles.offsets.size() + job.tiles.lights.size() + 1) * sizeof(int32_t);
   // Zero-copy buffers are the host's memory: a CPU device allocates nothing for them.
-  const std::uint64_t total = (job.zero_copy ? 0 : output + planes_in * plane) + scene_bytes + lists;
-  auto mib = [](std::uint64_t bytes) { return std::to_string((bytes + (1 << 20) - 1) >> 20) + " MiB"; };
+  const std::uint64_t total =
+      (job.zero_copy ? 0 : output + planes_in * plane) + scene_bytes + lists;
+  auto mib = [](std::uint64_t bytes) {
+    return std::to_string((bytes + (1 << 20) - 1) >> 20) + " MiB";
+  };
   const std::string where = gbuffer.name + " (" + std::to_string(gbuffer.width) + " x " +
                             std::to_string(gbuffer.height) + ")";
   if (info.max_allocation_bytes > 0 && output > info.max_allocation_bytes) {

@@ -247,8 +247,8 @@ bool outside_cone(const TileBounds& b, const Light& light, const Vec3d& position
     to_centre[c] = centre[c] - position[c];
   }
   const double axis_length = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
-  const double along = (to_centre[0] * axis[0] + to_centre[1] * axis[1] + to_centre[2] * axis[2]) /
-                       axis_length;
+  const double along =
+      (to_centre[0] * axis[0] + to_centre[1] * axis[1] + to_centre[2] * axis[2]) / axis_length;
   const double squared =
       to_centre[0] * to_centre[0] + to_centre[1] * to_centre[1] + to_centre[2] * to_centre[2];
   const double across = std::sqrt(std::max(0.0, squared - along * along));
@@ -380,7 +380,8 @@ class LightTree {
     for (int32_t m : members) {
       const Light& light = lights[std::size_t(m)];
       items_.push_back({{light.position[0], light.position[1], light.position[2]},
-                        double(light.range) * (1 + kMargin), m});
+                        double(light.range) * (1 + kMargin),
+                        m});
     }
     if (!items_.empty()) build(0, int32_t(items_.size()));
     members_.reserve(items_.size());
@@ -414,8 +415,8 @@ class LightTree {
  private:
   struct Node {
     Vec3d low, high;
-    int32_t begin = 0, end = 0;       // members_[begin, end)
-    int32_t left = -1, right = -1;    // children; -1: a leaf
+    int32_t begin = 0, end = 0;     // members_[begin, end)
+    int32_t left = -1, right = -1;  // children; -1: a leaf
   };
 
   struct Item {
@@ -584,9 +585,11 @@ TileLights build_tile_lights(const GBuffer& gbuffer, const std::vector<Light>& l
     candidates.assign(std::size_t(blocks_x) * std::size_t(blocks_y), {});
     parallel_ranges(candidates.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t b = begin; b < end; ++b) {
-        const int block_x = int(b % std::size_t(blocks_x)), block_y = int(b / std::size_t(blocks_x));
+        const int block_x = int(b % std::size_t(blocks_x)),
+                  block_y = int(b / std::size_t(blocks_x));
         TileBounds block;
-        for (int ty = block_y * kBlock; ty < std::min(tiles.tiles_y, (block_y + 1) * kBlock); ++ty) {
+        for (int ty = block_y * kBlock; ty < std::min(tiles.tiles_y, (block_y + 1) * kBlock);
+             ++ty) {
           for (int tx = block_x * kBlock; tx < std::min(tiles.tiles_x, (block_x + 1) * kBlock);
                ++tx) {
             merge_into(block,
@@ -594,7 +597,8 @@ TileLights build_tile_lights(const GBuffer& gbuffer, const std::vector<Light>& l
           }
         }
         for (int32_t m : unbounded) {
-          if (block.pixels > 0 && may_reach(block, lights[std::size_t(m)])) candidates[b].push_back(m);
+          if (block.pixels > 0 && may_reach(block, lights[std::size_t(m)]))
+            candidates[b].push_back(m);
         }
       }
     });
@@ -626,8 +630,7 @@ TileLights build_tile_lights(const GBuffer& gbuffer, const std::vector<Light>& l
       if (bounds[t].pixels == 0) continue;
       const std::size_t tx = t % std::size_t(tiles.tiles_x), ty = t / std::size_t(tiles.tiles_x);
       tile_candidates = candidates[(ty / kBlock) * std::size_t(blocks_x) + tx / kBlock];
-      tree.visit(bounds[t].low, bounds[t].high,
-                 [&](int32_t m) { tile_candidates.push_back(m); });
+      tree.visit(bounds[t].low, bounds[t].high, [&](int32_t m) { tile_candidates.push_back(m); });
       // In light order, as without the tree: the kernel sums a tile's lights in list order.
       std::sort(tile_candidates.begin(), tile_candidates.end());
       lists[t] = tile_list(bounds[t], tile_candidates, lights, tolerance, ambient_total);

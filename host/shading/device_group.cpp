@@ -41,7 +41,6 @@ bool planes_have_frame_size(const GBuffer& gbuffer) {
   return gbuffer.width > 0 && gbuffer.height > 0 && gbuffer.planes_match_size();
 }
 
-
 }  // namespace
 
 std::vector<int> platform_device_indices(int device_index) {

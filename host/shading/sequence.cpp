@@ -150,7 +150,8 @@ void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence) {
   for (;;) {
     const int next = take();
     std::future<FrameInput> next_load;
-    if (in_range(next)) next_load = std::async(std::launch::async, &FrameLoader::load, &loader, next);
+    if (in_range(next))
+      next_load = std::async(std::launch::async, &FrameLoader::load, &loader, next);
     Image image = devices.shade(*current.gbuffer, *current.scene, shade);
     if (previous_save.valid()) {
       previous_save.get();

@@ -104,8 +104,9 @@ GBuffer GBuffer::rows(int first_row, int row_count) const {
   const std::size_t end = begin + std::size_t(row_count) * std::size_t(width);
   auto slice = [&](const auto& plane) {
     using Plane = std::decay_t<decltype(plane)>;
-    return plane.empty() ? Plane{} : Plane(plane.begin() + std::ptrdiff_t(begin),
-                                           plane.begin() + std::ptrdiff_t(end));
+    return plane.empty()
+               ? Plane{}
+               : Plane(plane.begin() + std::ptrdiff_t(begin), plane.begin() + std::ptrdiff_t(end));
   };
   GBuffer band;
   band.width = width;

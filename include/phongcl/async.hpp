@@ -1,10 +1,9 @@
 #pragma once
 
-#include <phongcl/export.hpp>
-
 #include <future>
 #include <phongcl/context.hpp>
 #include <phongcl/device_group.hpp>
+#include <phongcl/export.hpp>
 #include <phongcl/types.hpp>
 
 namespace phongcl {
@@ -30,8 +29,8 @@ class PHONGCL_API ShadeHandle {
 // (move them in to save a copy); the context or group must outlive the handle. Several
 // shades may run at once on one Context: each gets its own command queue.
 PHONGCL_API ShadeHandle shade_async(Context& context, GBuffer gbuffer, Scene scene,
-                        const ShadeOptions& options = {});
+                                    const ShadeOptions& options = {});
 PHONGCL_API ShadeHandle shade_async(DeviceGroup& devices, GBuffer gbuffer, Scene scene,
-                        const ShadeOptions& options = {});
+                                    const ShadeOptions& options = {});
 
 }  // namespace phongcl

@@ -1,8 +1,7 @@
 #pragma once
 
-#include <phongcl/export.hpp>
-
 #include <cstddef>
+#include <phongcl/export.hpp>
 #include <phongcl/types.hpp>
 #include <string>
 

@@ -1,9 +1,8 @@
 #pragma once
 
-#include <phongcl/export.hpp>
-
 #include <cstdint>
 #include <memory>
+#include <phongcl/export.hpp>
 #include <phongcl/types.hpp>
 #include <string>
 #include <vector>
@@ -53,8 +52,7 @@ class PHONGCL_API Context {
   // Uploads once, then runs the kernel `repeat` times and returns each run's time.
   std::vector<double> time_shade(const GBuffer& gbuffer, const Scene& scene,
                                  const ShadeOptions& options, int repeat, Image* result = nullptr);
-  std::vector<double> time_shade(const GBuffer& gbuffer, const Scene& scene, Mode mode,
-                                 int repeat);
+  std::vector<double> time_shade(const GBuffer& gbuffer, const Scene& scene, Mode mode, int repeat);
 
  private:
   struct Impl;

@@ -1,9 +1,8 @@
 #pragma once
 
-#include <phongcl/export.hpp>
-
 #include <memory>
 #include <phongcl/context.hpp>
+#include <phongcl/export.hpp>
 #include <phongcl/types.hpp>
 #include <string>
 #include <vector>

@@ -1,7 +1,6 @@
 #pragma once
 
 #include <phongcl/export.hpp>
-
 #include <stdexcept>
 #include <string>
 

@@ -1,7 +1,6 @@
 #pragma once
 
 #include <phongcl/export.hpp>
-
 #include <phongcl/types.hpp>
 #include <string>
 #include <vector>
@@ -13,7 +12,7 @@ namespace phongcl {
 // inputs beyond `limits`.
 PHONGCL_API Scene load_scene(const std::string& path, const Limits& limits = {});
 PHONGCL_API Scene parse_scene(const std::string& json_text, const std::string& where = "scene",
-                  const Limits& limits = {});
+                              const Limits& limits = {});
 PHONGCL_API void save_scene(const Scene& scene, const std::string& path);
 
 // G-buffer EXR (docs/formats.md): positions P.X/P.Y/P.Z, normals N.X/N.Y/N.Z, optional
@@ -30,14 +29,15 @@ PHONGCL_API GBuffer load_gbuffer(const std::string& path, const Limits& limits =
 PHONGCL_API void save_gbuffer(const GBuffer& gbuffer, const std::string& path);
 
 struct SaveOptions {
-  float exposure = 0;  // stops, applied before clamping for 8-bit outputs
+  float exposure = 0;               // stops, applied before clamping for 8-bit outputs
   std::string compression = "zip";  // EXR outputs: "zip", "piz", "dwaa" (lossy) or "none"
 };
 
 // ".exr": linear float32, every channel of the image. ".png"/".jpg"/".jpeg": R, G, B
 // times 2^exposure, clamped to [0, 1], sRGB-encoded, 8 bits. The file is written under a
 // temporary name and renamed into place, so no half-written output is left.
-PHONGCL_API void save_image(const Image& image, const std::string& path, const SaveOptions& options = {});
+PHONGCL_API void save_image(const Image& image, const std::string& path,
+                            const SaveOptions& options = {});
 PHONGCL_API Image load_image(const std::string& path);  // EXR, for tests and comparisons
 
 }  // namespace phongcl

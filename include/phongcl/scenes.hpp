@@ -1,8 +1,7 @@
 #pragma once
 
-#include <phongcl/export.hpp>
-
 #include <cstdint>
+#include <phongcl/export.hpp>
 #include <phongcl/types.hpp>
 
 namespace phongcl {

@@ -1,9 +1,8 @@
 #pragma once
 
-#include <phongcl/export.hpp>
-
 #include <functional>
 #include <phongcl/device_group.hpp>
+#include <phongcl/export.hpp>
 #include <phongcl/io.hpp>
 #include <phongcl/types.hpp>
 #include <string>

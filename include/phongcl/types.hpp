@@ -1,11 +1,10 @@
 #pragma once
 
-#include <phongcl/export.hpp>
-
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <phongcl/export.hpp>
 #include <string>
 #include <vector>
 
@@ -41,7 +40,8 @@ enum class LightType { point, directional, spot };
 struct Light {
   Vec3 position{0, 0, 0};  // point and spot; unused by directional lights
   Rgb intensity{0, 0, 0};  // >= 0 per channel
-  float range = 0;  // point and spot: > 0: direct effect fades to zero at this distance; 0: unlimited
+  // Point and spot: > 0: the direct effect fades to zero at this distance; 0: unlimited.
+  float range = 0;
   LightType type = LightType::point;
   // Directional and spot: the way the light travels (a spot's axis); non-zero.
   Vec3 direction{0, 0, -1};

@@ -1,9 +1,8 @@
 #pragma once
 
-#include <phongcl/export.hpp>
-
 #include <phongcl/compare.hpp>
 #include <phongcl/context.hpp>
+#include <phongcl/export.hpp>
 #include <phongcl/types.hpp>
 #include <string>
 #include <vector>
