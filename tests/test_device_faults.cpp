@@ -84,20 +84,33 @@ TEST_F(DeviceFaults, ReferenceNeedsFp64AndTheOtherModesDoNot) {
   }
 }
 
-TEST_F(DeviceFaults, AnOutputBeyondTheLargestDeviceBufferIsRefusedBeforeAllocating) {
+TEST_F(DeviceFaults, ADeviceWithSmallBuffersShadesInBandsWithTheSameBytes) {
   // The shim makes CL_DEVICE_MAX_MEM_ALLOC_SIZE 1 MiB; the demo's output (1200 x 560, three
-  // planes) needs 7.7 MiB in one buffer. The shade is refused with one line saying so,
-  // and nothing is written; a small image still shades.
-  const std::string env = std::string("ASAN_OPTIONS=$ASAN_OPTIONS:verify_asan_link_order=0 ") +
-                          "PHONGCL_SHIM_MAX_ALLOC_BYTES=1048576 LD_PRELOAD=" + PHONGCL_NO_FP64_SHIM;
-  const std::string out = (dir_ / "demo.png").string();
-  const ToolResult result = run_tool("demo --out " + out, dir_, env);
-  EXPECT_EQ(result.exit_code, 1) << result.err;
-  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
-  EXPECT_NE(result.err.find("the output needs one device buffer of 8 MiB, more than device 0's "
-                            "largest (1 MiB, CL_DEVICE_MAX_MEM_ALLOC_SIZE)"),
+  // planes) needs 7.7 MiB in one buffer, so it is shaded in bands of 64 rows, and the file
+  // is the same bytes as one shade's. At 100 kB not even 16 rows fit: refused, one line.
+  const std::string shim = std::string("ASAN_OPTIONS=$ASAN_OPTIONS:verify_asan_link_order=0 ") +
+                           "LD_PRELOAD=" + PHONGCL_NO_FP64_SHIM;
+  const std::string one = (dir_ / "one.exr").string(), banded = (dir_ / "banded.exr").string();
+  const std::string g = (dir_ / "g.exr").string(), s = (dir_ / "s.json").string();
+  ASSERT_EQ(run_tool("demo --out " + one + " --gbuffer-out " + g + " --scene-out " + s, dir_)
+                .exit_code,
+            0);
+  const ToolResult result =
+      run_tool("render --gbuffer " + g + " --scene " + s + " --out " + banded + " --stats", dir_,
+               "PHONGCL_SHIM_MAX_ALLOC_BYTES=1048576 " + shim);
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.err.find("in 9 bands (device buffers)"), std::string::npos) << result.err;
+  EXPECT_EQ(file_bytes(one), file_bytes(banded));
+
+  const std::string out = (dir_ / "refused.exr").string();
+  const ToolResult refused = run_tool("render --gbuffer " + g + " --scene " + s + " --out " + out,
+                                      dir_, "PHONGCL_SHIM_MAX_ALLOC_BYTES=100000 " + shim);
+  EXPECT_EQ(refused.exit_code, 1) << refused.err;
+  EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << refused.err;
+  EXPECT_NE(refused.err.find("g.exr (1200 x 16): the output needs one device buffer of 1 MiB, "
+                             "more than device 0's largest (1 MiB, CL_DEVICE_MAX_MEM_ALLOC_SIZE)"),
             std::string::npos)
-      << result.err;
+      << refused.err;
   EXPECT_FALSE(fs::exists(out));
 }
 

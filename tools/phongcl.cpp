@@ -66,9 +66,12 @@ void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double s
                                 ? "tiles of " + std::to_string(stats.tile_size) + "x" +
                                       std::to_string(stats.tile_size) + " pixels"
                                 : "not culled (it would not pay)";
-  std::fprintf(stderr, "pixel-light pairs evaluated: %llu of %llu (%.3g%%), %s\n",
+  const std::string bands =
+      stats.bands > 0 ? ", in " + std::to_string(stats.bands) + " bands (device buffers)" : "";
+  std::fprintf(stderr, "pixel-light pairs evaluated: %llu of %llu (%.3g%%), %s%s\n",
                static_cast<unsigned long long>(stats.pairs_evaluated),
-               static_cast<unsigned long long>(stats.pairs_total), share, tiles.c_str());
+               static_cast<unsigned long long>(stats.pairs_total), share, tiles.c_str(),
+               bands.c_str());
   std::fprintf(stderr, "time:");
   if (seconds_load >= 0) std::fprintf(stderr, " load %.4f s,", seconds_load);
   std::fprintf(stderr, " cull %.4f s, build %.4f s, upload %.4f s, kernel %.4f s, read back %.4f s",

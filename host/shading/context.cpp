@@ -281,6 +281,14 @@ struct Context::Impl {
   Job prepare(const cl::CommandQueue& queue, const GBuffer& gbuffer, const Scene& scene,
               const ShadeOptions& options, Image reuse = {});
   void validate(const GBuffer& gbuffer, const Scene& scene, Mode mode) const;
+  // Rows per band where one shade's buffers would not fit the device (a buffer larger than
+  // CL_DEVICE_MAX_MEM_ALLOC_SIZE, or more than its memory), in whole steps of 16 rows;
+  // the G-buffer's height where they fit.
+  int rows_per_band(const GBuffer& gbuffer, const ShadeOptions& options) const;
+  // Shades bands of `band_rows` rows one after another into `image`: bit-identical to one
+  // shade (docs/model.md), the statistics summed.
+  void shade_in_bands(Context& owner, const GBuffer& gbuffer, const Scene& scene,
+                      const ShadeOptions& options, Image& image, int band_rows) const;
   // Throws Error before anything is allocated where the shade's buffers would not fit the
   // device: one larger than CL_DEVICE_MAX_MEM_ALLOC_SIZE, or all of them together larger
   // than its global memory.
@@ -326,6 +334,63 @@ void Context::Impl::validate(const GBuffer& gbuffer, const Scene& scene, Mode mo
   if (mode == Mode::reference && !info.has_fp64) {
     throw Error("mode reference needs double precision (cl_khr_fp64), which device " +
                 std::to_string(info.index) + " (" + info.name + ") does not have");
+  }
+}
+
+int Context::Impl::rows_per_band(const GBuffer& gbuffer, const ShadeOptions& options) const {
+  if (gbuffer.height <= 16 || !gbuffer.planes_match_size()) return gbuffer.height;
+  const std::uint64_t width = std::uint64_t(pixels_per_work_item(options.mode));
+  const std::uint64_t row_bytes =
+      (std::uint64_t(gbuffer.width) + width - 1) / width * width * sizeof(float);
+  const std::uint64_t channels = output_channels(options.aov).size();
+  const std::uint64_t planes_in = 7 + 3 * gbuffer.colour_passes.size();
+  std::uint64_t rows = std::uint64_t(gbuffer.height);
+  if (info.max_allocation_bytes > 0)
+    rows = std::min(rows, info.max_allocation_bytes / (row_bytes * channels));
+  if (info.global_memory_bytes > 0) {
+    // Half the device's memory for a shade's buffers: the lists and the program need room.
+    rows = std::min(rows, info.global_memory_bytes / 2 / (row_bytes * (channels + planes_in)));
+  }
+  if (rows >= std::uint64_t(gbuffer.height)) return gbuffer.height;
+  return int(std::max<std::uint64_t>(16, rows / 16 * 16));  // below 16: prepare refuses it
+}
+
+void Context::Impl::shade_in_bands(Context& owner, const GBuffer& gbuffer, const Scene& scene,
+                                   const ShadeOptions& options, Image& image, int band_rows) const {
+  validate(gbuffer, scene, options.mode);  // on the whole frame: errors name its pixels
+  ShadeOptions band_options = options;
+  ShadeStats band_stats;
+  if (options.stats != nullptr) {
+    *options.stats = ShadeStats{};
+    band_options.stats = &band_stats;
+  }
+  Image band_image;
+  for (int first = 0; first < gbuffer.height; first += band_rows) {
+    const int rows = std::min(band_rows, gbuffer.height - first);
+    const GBuffer band = gbuffer.rows(first, rows);
+    owner.shade(band, scene, band_options, band_image);
+    if (first == 0) {
+      image.width = gbuffer.width;
+      image.height = gbuffer.height;
+      image.channels = band_image.channels;
+      image.planes.assign(image.channels.size() * gbuffer.pixel_count(), 0.0f);
+    }
+    for (std::size_t c = 0; c < image.channels.size(); ++c) {
+      std::copy(band_image.plane(c), band_image.plane(c) + band.pixel_count(),
+                image.plane(c) + std::size_t(first) * std::size_t(gbuffer.width));
+    }
+    if (options.stats != nullptr) {
+      ShadeStats& total = *options.stats;
+      total.pairs_total += band_stats.pairs_total;
+      total.pairs_evaluated += band_stats.pairs_evaluated;
+      total.tile_size = band_stats.tile_size;
+      total.seconds_cull += band_stats.seconds_cull;
+      total.seconds_build += band_stats.seconds_build;
+      total.seconds_upload += band_stats.seconds_upload;
+      total.seconds_kernel += band_stats.seconds_kernel;
+      total.seconds_read_back += band_stats.seconds_read_back;
+      total.bands += 1;
+    }
   }
 }
 
@@ -634,6 +699,11 @@ Image Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOpti
 
 void Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options,
                     Image& image) {
+  const int band_rows = impl_->rows_per_band(gbuffer, options);
+  if (band_rows < gbuffer.height) {
+    impl_->shade_in_bands(*this, gbuffer, scene, options, image, band_rows);
+    return;
+  }
   QueuePool::Lease lease = impl_->queues->lend();
   if (options.stats == nullptr) {
     Impl::Job job = impl_->prepare(lease.queue(), gbuffer, scene, options, std::move(image));
