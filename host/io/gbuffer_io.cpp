@@ -232,7 +232,7 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits,
   // All zero is what an empty plane means; keeping it empty makes save/load round trips exact.
   if (std::all_of(gbuffer.material.begin(), gbuffer.material.end(),
                   [](int32_t m) { return m == 0; })) {
-    gbuffer.material.clear();
+    std::vector<int32_t>().swap(gbuffer.material);  // and its memory: clear() would keep it
   }
   return gbuffer;
 }
