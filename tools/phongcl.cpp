@@ -104,12 +104,6 @@ void save_light_count_heat_map(const phongcl::Image& image, const std::string& o
       out.c_str(), double(most) / 3, 2 * double(most) / 3, double(most));
 }
 
-phongcl::LightType parse_light_type(const std::string& name) {
-  if (name == "directional") return phongcl::LightType::directional;
-  if (name == "spot") return phongcl::LightType::spot;
-  return phongcl::LightType::point;  // CLI11 has checked the name
-}
-
 bool has_extension(const std::string& path, const std::string& extension) {
   std::string actual = std::filesystem::path(path).extension().string();
   std::transform(actual.begin(), actual.end(), actual.begin(),
@@ -421,8 +415,9 @@ int main(int argc, char** argv) {
 
     if (demo->parsed()) {
       const phongcl::SceneAndGBuffer input =
-          demo_light_type.empty() ? phongcl::make_demo()
-                                  : phongcl::make_light_demo(parse_light_type(demo_light_type));
+          demo_light_type.empty()
+              ? phongcl::make_demo()
+              : phongcl::make_light_demo(phongcl::parse_light_type(demo_light_type));
       phongcl::Context context = open_context(device);
       phongcl::save_image(context.shade(input.gbuffer, input.scene, mode), demo_out, save_options);
       std::printf("wrote %s\n", demo_out.c_str());
@@ -520,7 +515,7 @@ int main(int argc, char** argv) {
         options.shininess = shininess;
         options.light_range = light_range;
         options.floor_size = floor_size;
-        options.light_type = parse_light_type(light_type);
+        options.light_type = phongcl::parse_light_type(light_type);
         if (!attenuation.empty())
           options.attenuation = {attenuation[0], attenuation[1], attenuation[2]};
         options.colour_passes = colour_passes;

@@ -153,18 +153,14 @@ class SceneReader {
     Light l;
     if (value.contains("type")) {
       const std::string type = text(value["type"], path + ".type");
-      if (type == "directional") {
-        l.type = LightType::directional;
-      } else if (type == "spot") {
-        l.type = LightType::spot;
-      } else if (type != "point") {
+      try {
+        l.type = parse_light_type(type);
+      } catch (const Error&) {
         fail(path + ".type must be \"point\", \"directional\" or \"spot\" (got \"" + type + "\")");
       }
     }
     // Keys that belong to another type are refused by name, like typos.
-    const char* type_name = l.type == LightType::directional ? "directional"
-                            : l.type == LightType::spot      ? "spot"
-                                                             : "point";
+    const char* type_name = to_string(l.type);
     const std::vector<const char*> not_for_type =
         l.type == LightType::directional
             ? std::vector<const char*>{"position", "range", "attenuation", "inner_cone_angle",
@@ -296,10 +292,10 @@ void save_scene(const Scene& scene, const std::string& path) {
   for (const Light& l : scene.lights) {
     nlohmann::ordered_json item;
     if (l.type == LightType::directional) {
-      item["type"] = "directional";
+      item["type"] = to_string(l.type);
       item["direction"] = to_json(l.direction);
     } else {
-      if (l.type == LightType::spot) item["type"] = "spot";
+      if (l.type == LightType::spot) item["type"] = to_string(l.type);
       item["position"] = to_json(l.position);
       if (l.type == LightType::spot) {
         item["direction"] = to_json(l.direction);

@@ -42,6 +42,12 @@ const std::vector<std::string>& output_channels(bool aov) {
 // Pixels per work-item: one AVX-512 register of float (or of double for reference).
 int pixels_per_work_item(Mode mode) { return mode == Mode::reference ? 8 : 16; }
 
+// Pixels per row on the device: the width padded to whole work-items.
+std::size_t padded_row_pixels(int width, Mode mode) {
+  const std::size_t vector = std::size_t(pixels_per_work_item(mode));
+  return (std::size_t(width) + vector - 1) / vector * vector;
+}
+
 // The shininess shared by every material when it is a whole number the fast mode can
 // raise to by a multiplication chain, else 0.
 int shared_integer_shininess(const Scene& scene) {
@@ -62,7 +68,6 @@ bool device_has_fast_lane_reductions(const DeviceInfo& device) {
 // What the kernel is built for, chosen from device, mode and scene (kernels/phong.cl's
 // header lists the options and their defaults).
 struct KernelConfig {
-  int vector_width = 16;  // pixels per work-item: -DWIDTH
   std::string build_options;
 };
 
@@ -81,9 +86,8 @@ bool any_pass_of_kind(const Scene& scene, int kind) {
 KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene,
                               const std::vector<Light>& lights, const DeviceInfo& device) {
   KernelConfig config;
-  config.vector_width = pixels_per_work_item(mode);
   std::string& options = config.build_options;
-  options = "-cl-std=CL1.2 -DWIDTH=" + std::to_string(config.vector_width);
+  options = "-cl-std=CL1.2 -DWIDTH=" + std::to_string(pixels_per_work_item(mode));
   if (device_has_fast_lane_reductions(device)) options += " -DLANE_REDUCTIONS";
   if (mode == Mode::precise && device.has_fp64) options += " -DRESCUE_IN_DOUBLE";
   if (mode == Mode::reference) options += " -DREAL_DOUBLE";
@@ -339,9 +343,7 @@ void Context::Impl::validate(const GBuffer& gbuffer, const Scene& scene, Mode mo
 
 int Context::Impl::rows_per_band(const GBuffer& gbuffer, const ShadeOptions& options) const {
   if (gbuffer.height <= 16 || !gbuffer.planes_match_size()) return gbuffer.height;
-  const std::uint64_t width = std::uint64_t(pixels_per_work_item(options.mode));
-  const std::uint64_t row_bytes =
-      (std::uint64_t(gbuffer.width) + width - 1) / width * width * sizeof(float);
+  const std::uint64_t row_bytes = padded_row_pixels(gbuffer.width, options.mode) * sizeof(float);
   const std::uint64_t channels = output_channels(options.aov).size();
   const std::uint64_t planes_in = 7 + 3 * gbuffer.colour_passes.size();
   std::uint64_t rows = std::uint64_t(gbuffer.height);
@@ -429,8 +431,7 @@ Context::Impl::Job Context::Impl::lay_out(const GBuffer& gbuffer,
   Job job;
   job.vector_width = std::size_t(pixels_per_work_item(options.mode));
   job.pixel_count = gbuffer.pixel_count();
-  job.row_stride =
-      (std::size_t(gbuffer.width) + job.vector_width - 1) / job.vector_width * job.vector_width;
+  job.row_stride = padded_row_pixels(gbuffer.width, options.mode);
   job.padded_count = job.row_stride * std::size_t(gbuffer.height);
   job.channel_count = output_channels(options.aov).size();
   job.light_count_aov = options.light_count_aov;

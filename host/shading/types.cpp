@@ -66,6 +66,25 @@ Mode parse_mode(const std::string& name) {
   throw Error("unknown mode '" + name + "' (expected reference, precise or fast)");
 }
 
+const char* to_string(LightType type) {
+  switch (type) {
+    case LightType::point:
+      return "point";
+    case LightType::directional:
+      return "directional";
+    case LightType::spot:
+      return "spot";
+  }
+  return "unknown";
+}
+
+LightType parse_light_type(const std::string& name) {
+  for (LightType type : {LightType::point, LightType::directional, LightType::spot}) {
+    if (name == to_string(type)) return type;
+  }
+  throw Error("unknown light type '" + name + "' (expected point, directional or spot)");
+}
+
 GBuffer::GBuffer(int w, int h) : width(w), height(h) {
   if (width < 0 || height < 0) {
     throw Error("G-buffer size must not be negative (got " + std::to_string(width) + " x " +

@@ -36,6 +36,11 @@ struct Material {
 // The three punctual light types of glTF's KHR_lights_punctual (docs/model.md).
 enum class LightType { point, directional, spot };
 
+// "point", "directional", "spot": the scene format's names.
+PHONGCL_API const char* to_string(LightType type);
+// Accepts those names; throws Error otherwise.
+PHONGCL_API LightType parse_light_type(const std::string& name);
+
 // {position, intensity, range} is a point light, as before light types existed.
 struct Light {
   Vec3 position{0, 0, 0};  // point and spot; unused by directional lights
