@@ -5,6 +5,8 @@
 #
 #   scripts/mutation.sh              # every mutation (about 10 minutes on 2 cores)
 #   scripts/mutation.sh NAME ...     # only these
+#   scripts/mutation.sh --check      # only that every original text is in its file (seconds;
+#                                    # ctest mutation.list_matches_the_sources runs it)
 #
 # It works on a copy of the working tree's tracked files in build-mutation/ (the tree itself
 # is never changed), builds there once, then for each mutation: applies it (the original
@@ -34,7 +36,7 @@ mutations=(
   "tolerance bound times 10|host/shading/culling.cpp|<= tolerance * b.ambient_low[c] * ambient_total[c]|<= 10 * tolerance * b.ambient_low[c] * ambient_total[c]|"
   "lobe floor times 1000 (precise)|kernels/phong.cl|#define LOBE_FLOOR 0x1p-24f|#define LOBE_FLOOR 0x1p-14f|"
   "zero normals not background|kernels/phong.cl|(raw_normal.x != 0 \| raw_normal.y != 0 \| raw_normal.z != 0) &|(raw_normal.x == raw_normal.x) &|"
-  "rows not padded to whole vectors|host/shading/context.cpp|(std::size_t(gbuffer.width) + job.vector_width - 1) / job.vector_width * job.vector_width|std::size_t(gbuffer.width)|"
+  "rows not padded to whole vectors|host/shading/context.cpp|return (std::size_t(width) + vector - 1) / vector * vector;|return std::size_t(width);|"
   "light blocks not summed (only the last block counts)|kernels/phong.cl|diffuse_sum_r += block_diffuse_r;|diffuse_sum_r = block_diffuse_r;|"
   "intensity scaling exponent off by one|host/shading/context.cpp|std::ldexp(double(light.intensity[c]), -packed.intensity_exponent)|std::ldexp(double(light.intensity[c]), -packed.intensity_exponent - 1)|"
   "lobe rescue never taken (fp64 and float-float)|kernels/phong.cl|if (any_lane(needs_double)) {|if (false && any_lane(needs_double)) {|*Stress*:*ClosedForm*"
@@ -47,6 +49,35 @@ mutations=(
   "negative colour-pass values not background|kernels/phong.cl|geometry &= isfinite(factors[c]) & (factors[c] >= 0);|geometry &= isfinite(factors[c]);|"
   "error measure with a floor of 1e-3 instead of 1e-6|host/shading/compare.cpp|const double floor = 1e-6 * largest;|const double floor = 1e-3 * largest;|"
 )
+
+# Splits one entry into name, file, original, mutated, filter ("\|" is a literal bar).
+parse_entry() {
+  IFS='|' read -r name file original mutated filter <<<"${1//\\|/$'\x1f'}"
+  original=${original//$'\x1f'/|}
+  mutated=${mutated//$'\x1f'/|}
+  name=${name//$'\x1f'/|}
+}
+
+# Every original text must occur in its file, checked before anything is built: a stale
+# entry fails the run in seconds rather than after the mutations before it.
+check_list() {
+  local entry stale=0
+  for entry in "${mutations[@]}"; do
+    parse_entry "$entry"
+    if ! FROM=$original python3 -c 'import os, sys; sys.exit(os.environ["FROM"] not in open(sys.argv[1]).read())' "$file"; then
+      echo "mutation: '$name': the text to mutate is not in $file any more; update the list" >&2
+      stale=1
+    fi
+  done
+  return $stale
+}
+
+if [ "${1:-}" = "--check" ]; then
+  check_list
+  echo "mutation: all ${#mutations[@]} original texts are in their files"
+  exit 0
+fi
+check_list
 
 selected=("$@")
 want() {
@@ -87,10 +118,7 @@ fi
 caught=0 survived=0 ran=0
 report=()
 for entry in "${mutations[@]}"; do
-  IFS='|' read -r name file original mutated filter <<<"${entry//\\|/$'\x1f'}"
-  original=${original//$'\x1f'/|}
-  mutated=${mutated//$'\x1f'/|}
-  name=${name//$'\x1f'/|}
+  parse_entry "$entry"
   want "$name" || continue
   filter=${filter:-$model_tests}
   ran=$((ran + 1))

@@ -91,6 +91,11 @@ if(PHONGCL_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
+# The mutation list (scripts/mutation.sh) must still name texts that are in the sources: a
+# refactoring that moves one fails here, not at the end of CI's mutation stage.
+add_test(NAME mutation.list_matches_the_sources
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/mutation.sh --check)
+
 add_test(NAME install.exports_only_the_api
   COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:phongcl> -P ${CMAKE_CURRENT_SOURCE_DIR}/exports.cmake)
 
