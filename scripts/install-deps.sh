@@ -13,6 +13,7 @@ packages=(
   clang-14 libclang-rt-14-dev oclgrind         # fuzzing (libFuzzer), kernel checking
   debootstrap                                  # CI's fresh-machine stage
   openmpi-bin libopenmpi-dev                   # several machines: mpirun -n N phongcl render
+  iproute2                                     # ctest mpi.two_hosts: hosts as network namespaces
 )
 missing=()
 for package in "${packages[@]}"; do

@@ -110,6 +110,14 @@ if(PHONGCL_MPI)
     set_tests_properties(mpi.render_ranks_${ranks} PROPERTIES TIMEOUT 300
       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
   endforeach()
+  # The same checks with the ranks on two hosts (network namespaces; skipped where they
+  # cannot be made).
+  add_test(NAME mpi.two_hosts
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_two_hosts_test.sh ${MPIEXEC_EXECUTABLE}
+            $<TARGET_FILE:phongcl_tool> $<TARGET_FILE:phongcl_make_frames>
+            ${CMAKE_CURRENT_BINARY_DIR}/mpi_two_hosts 3)
+  set_tests_properties(mpi.two_hosts PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 else()
   message(STATUS "MPI not found: the tool is built without it and the mpi.* tests are left out")
 endif()

@@ -1,11 +1,13 @@
 #include "mpi_render.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
 #include <set>
+#include <thread>
 #include <vector>
 
 #ifdef PHONGCL_HAVE_MPI
@@ -27,47 +29,101 @@ bool started_by_mpirun() {
 
 MpiJob::MpiJob(int& argc, char**& argv) {
   if (!started_by_mpirun()) return;
-  // Funneled: the tool has threads of its own (loading, saving, PoCL's), but only the
-  // main thread calls MPI.
+  // Serialized: rank 0's frame dealer calls MPI from a thread of its own while the main
+  // thread shades (the main thread makes no MPI call until the dealer has stopped).
   int provided = 0;
-  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_SERIALIZED, &provided);
   initialized_ = true;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  if (provided < MPI_THREAD_SERIALIZED && size_ > 1) {
+    if (rank_ == 0) std::fprintf(stderr, "phongcl: this MPI has no MPI_THREAD_SERIALIZED\n");
+    MPI_Abort(MPI_COMM_WORLD, 1);
+  }
 }
 
 MpiJob::~MpiJob() {
   if (initialized_) MPI_Finalize();
 }
 
+namespace {
+
+// The frames a job has left, kept by rank 0: handed out one at a time, none once a frame
+// has failed.
+class FrameDealer {
+ public:
+  FrameDealer(int first, int last) : next_(first), last_(last) {}
+  int take() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return failed_ || next_ > last_ ? last_ + 1 : next_++;
+  }
+  void fail() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    failed_ = true;
+  }
+
+ private:
+  std::mutex mutex_;
+  int next_, last_;
+  bool failed_ = false;
+};
+
+// Messages between the ranks and rank 0's dealer.
+enum Tag : int { kAskForFrame = 1, kFrame = 2, kRankDone = 3 };
+
+// Rank 0's dealer thread: answers every other rank's requests until each has said it is
+// done. Point-to-point messages rather than a one-sided counter: Open MPI's one-sided
+// windows need RDMA hardware (or UCX) between hosts, messages work over plain TCP. It
+// polls every millisecond instead of blocking, which would spin a core the shading needs.
+void serve_frames(MPI_Comm comm, int ranks, FrameDealer& dealer) {
+  for (int done = 0; done < ranks - 1;) {
+    int message = 0, arrived = 0;
+    MPI_Status status;
+    MPI_Request request;
+    MPI_Irecv(&message, 1, MPI_INT, MPI_ANY_SOURCE, MPI_ANY_TAG, comm, &request);
+    while (MPI_Test(&request, &arrived, &status), !arrived) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    if (status.MPI_TAG == kAskForFrame) {
+      int frame = dealer.take();
+      MPI_Send(&frame, 1, MPI_INT, status.MPI_SOURCE, kFrame, comm);
+    } else {  // kRankDone, with 1 where that rank's frame failed
+      if (message != 0) dealer.fail();
+      ++done;
+    }
+  }
+}
+
+}  // namespace
+
 int render_frames_over_ranks(const MpiJob& job, DeviceGroup& devices,
                              const SequenceOptions& sequence) {
-  // Rank 0's window: [0] frames taken so far, [1] 1 once a frame has failed. Atomic
-  // fetch-and-add hands out each frame once.
-  long* shared = nullptr;
-  MPI_Win window;
-  MPI_Win_allocate(job.rank() == 0 ? MPI_Aint(2 * sizeof(long)) : 0, sizeof(long), MPI_INFO_NULL,
-                   MPI_COMM_WORLD, &shared, &window);
-  if (job.rank() == 0) shared[0] = shared[1] = 0;
-  MPI_Barrier(MPI_COMM_WORLD);
-  MPI_Win_lock_all(0, window);
   // Each rank runs one sequence (loading its next frame while it shades one and writes
-  // the one before), taking frame numbers from the counter; none once a rank has failed.
-  const long one = 1;
+  // the one before), taking frame numbers from rank 0's dealer as it needs them.
+  MPI_Comm comm;
+  MPI_Comm_dup(MPI_COMM_WORLD, &comm);
+  FrameDealer dealer(sequence.first_frame, sequence.last_frame);
+  std::thread dealer_thread;
+  if (job.rank() == 0)
+    dealer_thread = std::thread(serve_frames, comm, job.size(), std::ref(dealer));
+
   std::mutex mutex;
   std::set<int> unfinished;  // taken and not yet written
   int frames_done = 0;
   SequenceOptions shared_out = sequence;
   shared_out.next_frame = [&]() -> int {
-    long taken = 0, failed = 0;
-    MPI_Fetch_and_op(&one, &taken, MPI_LONG, 0, 0, MPI_SUM, window);
-    MPI_Fetch_and_op(&one, &failed, MPI_LONG, 0, 1, MPI_NO_OP, window);  // a read
-    MPI_Win_flush(0, window);
-    const long frame = sequence.first_frame + taken;
-    if (failed != 0 || frame > sequence.last_frame) return sequence.last_frame + 1;
+    int frame = 0;
+    if (job.rank() == 0) {
+      frame = dealer.take();
+    } else {
+      const int nothing = 0;
+      MPI_Send(&nothing, 1, MPI_INT, 0, kAskForFrame, comm);
+      MPI_Recv(&frame, 1, MPI_INT, 0, kFrame, comm, MPI_STATUS_IGNORE);
+    }
+    if (frame > sequence.last_frame) return frame;
     std::lock_guard<std::mutex> lock(mutex);
-    unfinished.insert(int(frame));
-    return int(frame);
+    unfinished.insert(frame);
+    return frame;
   };
   shared_out.frame_written = [&](int frame, const Image& image, const ShadeStats& stats) {
     if (sequence.frame_written) sequence.frame_written(frame, image, stats);
@@ -79,15 +135,19 @@ int render_frames_over_ranks(const MpiJob& job, DeviceGroup& devices,
   std::string message;
   try {
     render_sequence(devices, shared_out);
-  } catch (const Error& error) {
+  } catch (const std::exception& error) {  // any failure: the dealer must still be told
     // The frame that failed is the first this rank took and did not write.
     failed_frame = unfinished.empty() ? sequence.first_frame : *unfinished.begin();
     message = error.what();
-    MPI_Accumulate(&one, 1, MPI_LONG, 0, 1, 1, MPI_LONG, MPI_SUM, window);
-    MPI_Win_flush(0, window);
   }
-  MPI_Win_unlock_all(window);
-  MPI_Win_free(&window);
+  const int failed = failed_frame == INT_MAX ? 0 : 1;
+  if (job.rank() == 0) {
+    if (failed != 0) dealer.fail();
+    dealer_thread.join();
+  } else {
+    MPI_Send(&failed, 1, MPI_INT, 0, kRankDone, comm);
+  }
+  MPI_Comm_free(&comm);
 
   int first_failure = INT_MAX, total = 0;
   MPI_Allreduce(&failed_frame, &first_failure, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);

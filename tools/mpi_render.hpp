@@ -31,9 +31,9 @@ class MpiJob {
 };
 
 // Frames first..last of `sequence` dealt to the ranks one at a time, as each finishes
-// its last (a shared counter on rank 0). Every output is the bytes a single process
-// writes. A frame that fails stops the others from taking new frames; the rank that met
-// the first failing frame prints its one line. Returns the exit code for every rank.
+// its last (by a dealer thread on rank 0, through messages). Every output is the bytes a single
+// process writes. A frame that fails stops the others from taking new frames; the rank that met the
+// first failing frame prints its one line. Returns the exit code for every rank.
 int render_frames_over_ranks(const MpiJob& job, DeviceGroup& devices,
                              const SequenceOptions& sequence);
 
