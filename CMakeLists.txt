@@ -84,6 +84,7 @@ add_library(phongcl_objects OBJECT
   host/shading/async.cpp
   host/shading/device_group.cpp
   host/shading/sequence.cpp
+  host/shading/shade_to_exr.cpp
   host/io/scene_io.cpp
   host/io/exr_check.cpp
   host/io/gbuffer_io.cpp

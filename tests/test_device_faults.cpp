@@ -92,14 +92,14 @@ TEST_F(DeviceFaults, ADeviceWithSmallBuffersShadesInBandsWithTheSameBytes) {
                            "LD_PRELOAD=" + PHONGCL_NO_FP64_SHIM;
   const std::string one = (dir_ / "one.exr").string(), banded = (dir_ / "banded.exr").string();
   const std::string g = (dir_ / "g.exr").string(), s = (dir_ / "s.json").string();
-  ASSERT_EQ(run_tool("demo --out " + one + " --gbuffer-out " + g + " --scene-out " + s, dir_)
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      run_tool("demo --out " + one + " --gbuffer-out " + g + " --scene-out " + s, dir_).exit_code,
+      0);
   const ToolResult result =
       run_tool("render --gbuffer " + g + " --scene " + s + " --out " + banded + " --stats", dir_,
                "PHONGCL_SHIM_MAX_ALLOC_BYTES=1048576 " + shim);
   ASSERT_EQ(result.exit_code, 0) << result.err;
-  EXPECT_NE(result.err.find("in 9 bands (device buffers)"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("in 9 bands of rows"), std::string::npos) << result.err;
   EXPECT_EQ(file_bytes(one), file_bytes(banded));
 
   const std::string out = (dir_ / "refused.exr").string();

@@ -173,5 +173,89 @@ TEST_F(Sequence, TheToolsFramesEqualSeparateRenders) {
   EXPECT_TRUE(fs::exists(frame_path(path("in/g_%04d.exr"), 1)));
 }
 
+// shade_to_exr: bands written as they are shaded give the file of one shade.
+class ShadeToExr : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("phongcl_shade_to_exr_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    SyntheticOptions options;
+    options.width = 96;
+    options.height = 300;
+    options.light_count = 20;
+    made_ = make_synthetic(options);
+    made_.gbuffer.name = "frame.exr";
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  fs::path dir_;
+  SceneAndGBuffer made_;
+};
+
+TEST_F(ShadeToExr, BandsWriteTheBytesOfOneShade) {
+  DeviceGroup devices;
+  for (const bool aov : {false, true}) {
+    for (const std::string compression : {"zip", "piz"}) {
+      ShadeOptions options;
+      options.aov = aov;
+      SaveOptions save;
+      save.compression = compression;
+      const std::string whole = path("whole.exr");
+      save_image(devices.shade(made_.gbuffer, made_.scene, options), whole, save);
+      // 32 and 96 rows: not save_image's strips (256 rows here); 0: one band of 256 and one
+      // of 44.
+      for (const int band_rows : {32, 96, 0}) {
+        ShadeStats stats;
+        options.stats = &stats;
+        const std::string banded = path("banded.exr");
+        shade_to_exr(devices, made_.gbuffer, made_.scene, options, banded, save, band_rows);
+        const std::string what = "aov " + std::to_string(aov) + ", " + compression + ", bands of " +
+                                 std::to_string(band_rows);
+        EXPECT_EQ(file_bytes(banded), file_bytes(whole)) << what;
+        const int rows = band_rows == 0 ? 256 : band_rows;
+        EXPECT_EQ(stats.bands, (300 + rows - 1) / rows) << what;
+        EXPECT_GT(stats.pairs_evaluated, 0u) << what;
+        fs::remove(banded);
+        options.stats = nullptr;
+      }
+    }
+  }
+}
+
+TEST_F(ShadeToExr, ErrorsNameTheFrameAndWriteNothing) {
+  DeviceGroup devices;
+  const std::string out = path("out.exr");
+  auto error_of = [&](const GBuffer& gbuffer, const ShadeOptions& options, const SaveOptions& save,
+                      int band_rows) -> std::string {
+    try {
+      shade_to_exr(devices, gbuffer, made_.scene, options, out, save, band_rows);
+    } catch (const Error& error) {
+      return error.what();
+    }
+    return "no error";
+  };
+  auto contains = [](const std::string& text, const std::string& part) {
+    return text.find(part) != std::string::npos;
+  };
+  // A pixel in the third band of 32 rows: named by its row in the frame.
+  GBuffer bad = made_.gbuffer;
+  bad.material.assign(bad.pixel_count(), 0);
+  bad.material[std::size_t(70) * 96 + 5] = 9;
+  EXPECT_TRUE(contains(error_of(bad, {}, {}, 32), "frame.exr: pixel (5, 70) has material index 9"));
+  SaveOptions unknown;
+  unknown.compression = "lzma";
+  EXPECT_TRUE(contains(error_of(made_.gbuffer, {}, unknown, 0), "unknown compression 'lzma'"));
+  EXPECT_TRUE(contains(error_of(made_.gbuffer, {}, {}, 40), "a multiple of 32"));
+  ShadeOptions light_count;
+  light_count.light_count_aov = true;
+  EXPECT_TRUE(contains(error_of(made_.gbuffer, light_count, {}, 0), "light-count"));
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(fs::is_empty(dir_)) << "a temporary file was left";
+}
+
 }  // namespace
 }  // namespace phongcl::testing

@@ -59,7 +59,10 @@ double seconds_since(Clock::time_point start) {
 
 // The stage times of one shade on stderr; load and save where they are >= 0 (a frame of a
 // sequence is loaded and saved on other threads, overlapping the shading).
-void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double seconds_save) {
+// Times < 0 are not printed; `save_overlapped`: the save ran beside the shade (bands
+// written as they were shaded), its time from the shade's start.
+void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double seconds_save,
+                 bool save_overlapped = false) {
   const double share =
       stats.pairs_total > 0 ? 100.0 * double(stats.pairs_evaluated) / double(stats.pairs_total) : 0;
   const std::string tiles = stats.tile_size > 0
@@ -67,7 +70,7 @@ void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double s
                                       std::to_string(stats.tile_size) + " pixels"
                                 : "not culled (it would not pay)";
   const std::string bands =
-      stats.bands > 0 ? ", in " + std::to_string(stats.bands) + " bands (device buffers)" : "";
+      stats.bands > 0 ? ", in " + std::to_string(stats.bands) + " bands of rows" : "";
   std::fprintf(stderr, "pixel-light pairs evaluated: %llu of %llu (%.3g%%), %s%s\n",
                static_cast<unsigned long long>(stats.pairs_evaluated),
                static_cast<unsigned long long>(stats.pairs_total), share, tiles.c_str(),
@@ -77,7 +80,10 @@ void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double s
   std::fprintf(stderr, " cull %.4f s, build %.4f s, upload %.4f s, kernel %.4f s, read back %.4f s",
                stats.seconds_cull, stats.seconds_build, stats.seconds_upload, stats.seconds_kernel,
                stats.seconds_read_back);
-  if (seconds_save >= 0) std::fprintf(stderr, ", save %.4f s", seconds_save);
+  if (seconds_save >= 0) {
+    std::fprintf(stderr, save_overlapped ? ", shade and save (overlapped) %.4f s" : ", save %.4f s",
+                 seconds_save);
+  }
   std::fprintf(stderr, "\n");
 }
 
@@ -494,6 +500,15 @@ int main(int argc, char** argv) {
       const phongcl::GBuffer gbuffer =
           phongcl::load_gbuffer(gbuffer_path, limits, phongcl::colour_passes_used(scene));
       const double seconds_load = seconds_since(load_start);
+      // An EXR is written band by band as it is shaded (the whole image never in memory),
+      // but for the light-count heat map, which needs the whole frame's tiles.
+      if (has_extension(render_out, ".exr") && !options.light_count_aov) {
+        const Clock::time_point shade_start = Clock::now();
+        phongcl::shade_to_exr(devices, gbuffer, scene, options, render_out, save_options);
+        std::printf("wrote %s\n", render_out.c_str());
+        if (stats) print_stats(shade_stats, seconds_load, seconds_since(shade_start), true);
+        return 0;
+      }
       const phongcl::Image image = devices.shade(gbuffer, scene, options);
       const Clock::time_point save_start = Clock::now();
       phongcl::save_image(image, render_out, save_options);

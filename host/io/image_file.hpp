@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <phongcl/types.hpp>
@@ -56,6 +57,27 @@ struct PlaneTarget {
 // or volumetric.
 void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin, int end,
                  const std::vector<PlaneTarget>& planes);
+
+// Rows per strip of `width` pixels of `channels` floats when files are read and written
+// strip by strip: about 16 MiB, a multiple of 32 rows, 32 to 256 rows.
+int strip_rows(std::size_t width, std::size_t channels);
+
+// Throws Error naming `path` unless it names an .exr file in a directory that exists and
+// `compression` is one of "zip", "piz", "dwaa", "none".
+void check_exr_output(const std::string& path, const std::string& compression);
+
+// Rows [first_row, first_row + rows) of `image`, its channels interleaved, into `strip`.
+void interleave_rows(const Image& image, int first_row, int rows, float* strip);
+
+// Writes a single-part float32 OpenEXR file of width x height pixels with these channels,
+// strip by strip: fill_strip(first_row, rows, strip) puts those rows' pixels, channels
+// interleaved, into `strip` (rows of strip_height, the last one shorter). Under a
+// temporary name renamed into place; throws Error naming `path`. The bytes do not depend
+// on strip_height where it is a multiple of 32 (OpenEXR's blocks).
+void write_float_exr_strips(const std::string& path, int width, int height,
+                            const std::vector<std::string>& channels,
+                            const std::string& compression, int strip_height,
+                            const std::function<void(int, int, float*)>& fill_strip);
 
 // Writes every channel of `image` as a single-part float32 OpenEXR file with the given
 // compression ("zip", "piz", "dwaa", "none"), in strips of rows, under a temporary name

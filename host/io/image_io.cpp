@@ -162,23 +162,39 @@ void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage,
   }
 }
 
-void write_float_exr(const Image& image, const std::string& path, const std::string& compression) {
+void check_exr_output(const std::string& path, const std::string& compression) {
   if (lower_extension(path) != ".exr") throw Error(path + ": expected an .exr file name");
-  check_shape(image, path);
   const char* const compressions[] = {"zip", "piz", "dwaa", "none"};
   if (std::find(std::begin(compressions), std::end(compressions), compression) ==
       std::end(compressions)) {
     throw Error(path + ": unknown compression '" + compression +
                 "' (expected zip, piz, dwaa or none)");
   }
-  const std::size_t width = std::size_t(image.width);
+  require_output_directory(path);
+}
+
+void interleave_rows(const Image& image, int first_row, int rows, float* strip) {
   const std::size_t count = image.channels.size();
-  OIIO::ImageSpec spec(image.width, image.height, int(count), OIIO::TypeDesc::FLOAT);
+  const std::size_t offset = std::size_t(first_row) * std::size_t(image.width);
+  const std::size_t pixels = std::size_t(rows) * std::size_t(image.width);
+  for (std::size_t c = 0; c < count; ++c) {
+    const float* plane = image.plane(c) + offset;
+    for (std::size_t i = 0; i < pixels; ++i) strip[i * count + c] = plane[i];
+  }
+}
+
+void write_float_exr_strips(const std::string& path, int width, int height,
+                            const std::vector<std::string>& channels,
+                            const std::string& compression, int strip_height,
+                            const std::function<void(int, int, float*)>& fill_strip) {
+  check_exr_output(path, compression);
+  const std::size_t count = channels.size();
+  OIIO::ImageSpec spec(width, height, int(count), OIIO::TypeDesc::FLOAT);
   spec.attribute("compression", compression);
-  spec.channelnames = image.channels;
+  spec.channelnames = channels;
   // Only a channel really named "A" is alpha (the constructor guesses from the count).
-  const auto alpha = std::find(image.channels.begin(), image.channels.end(), "A");
-  spec.alpha_channel = alpha == image.channels.end() ? -1 : int(alpha - image.channels.begin());
+  const auto alpha = std::find(channels.begin(), channels.end(), "A");
+  spec.alpha_channel = alpha == channels.end() ? -1 : int(alpha - channels.begin());
   // OpenImageIO stamps EXR files with the current time unless DateTime is set; an empty value
   // writes none, so the same image always gives the same bytes (outputs can be compared by hash).
   spec.attribute("DateTime", "");
@@ -188,17 +204,12 @@ void write_float_exr(const Image& image, const std::string& path, const std::str
     if (!out->open(temp, spec)) {
       throw Error(path + ": cannot write (" + detail::one_line(out->geterror()) + ")");
     }
-    // Strip by strip: besides the image, one strip of interleaved pixels at a time.
-    const int strip_height = std::min(strip_rows(width, count), image.height);
-    std::vector<float> strip(width * count * std::size_t(strip_height));
-    for (int first = 0; first < image.height; first += strip_height) {
-      const int rows = std::min(strip_height, image.height - first);
-      const std::size_t offset = std::size_t(first) * width;
-      const std::size_t pixels = std::size_t(rows) * width;
-      for (std::size_t c = 0; c < count; ++c) {
-        const float* plane = image.plane(c) + offset;
-        for (std::size_t i = 0; i < pixels; ++i) strip[i * count + c] = plane[i];
-      }
+    // Strip by strip: one strip of interleaved pixels at a time.
+    strip_height = std::max(1, std::min(strip_height, height));
+    std::vector<float> strip(std::size_t(width) * count * std::size_t(strip_height));
+    for (int first = 0; first < height; first += strip_height) {
+      const int rows = std::min(strip_height, height - first);
+      fill_strip(first, rows, strip.data());
       if (!out->write_scanlines(first, first + rows, 0, OIIO::TypeDesc::FLOAT, strip.data())) {
         throw Error(path + ": cannot write (" + detail::one_line(out->geterror()) + ")");
       }
@@ -206,6 +217,15 @@ void write_float_exr(const Image& image, const std::string& path, const std::str
     if (!out->close())
       throw Error(path + ": cannot write (" + detail::one_line(out->geterror()) + ")");
   });
+}
+
+void write_float_exr(const Image& image, const std::string& path, const std::string& compression) {
+  check_exr_output(path, compression);
+  check_shape(image, path);
+  write_float_exr_strips(
+      path, image.width, image.height, image.channels, compression,
+      strip_rows(std::size_t(image.width), image.channels.size()),
+      [&](int first, int rows, float* strip) { interleave_rows(image, first, rows, strip); });
 }
 
 }  // namespace detail

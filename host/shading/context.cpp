@@ -7,6 +7,7 @@
 #include <optional>
 #include <phongcl/context.hpp>
 
+#include "band_stats.hpp"
 #include "culling.hpp"
 #include "devices.hpp"
 #include "kernel_arguments.hpp"
@@ -381,18 +382,7 @@ void Context::Impl::shade_in_bands(Context& owner, const GBuffer& gbuffer, const
       std::copy(band_image.plane(c), band_image.plane(c) + band.pixel_count(),
                 image.plane(c) + std::size_t(first) * std::size_t(gbuffer.width));
     }
-    if (options.stats != nullptr) {
-      ShadeStats& total = *options.stats;
-      total.pairs_total += band_stats.pairs_total;
-      total.pairs_evaluated += band_stats.pairs_evaluated;
-      total.tile_size = band_stats.tile_size;
-      total.seconds_cull += band_stats.seconds_cull;
-      total.seconds_build += band_stats.seconds_build;
-      total.seconds_upload += band_stats.seconds_upload;
-      total.seconds_kernel += band_stats.seconds_kernel;
-      total.seconds_read_back += band_stats.seconds_read_back;
-      total.bands += 1;
-    }
+    if (options.stats != nullptr) detail::add_sequential_band(*options.stats, band_stats);
   }
 }
 

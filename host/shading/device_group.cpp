@@ -7,6 +7,7 @@
 #include <phongcl/device_group.hpp>
 #include <phongcl/error.hpp>
 
+#include "band_stats.hpp"
 #include "devices.hpp"
 
 namespace phongcl {
@@ -126,20 +127,6 @@ std::vector<int> DeviceGroup::last_band_rows() const {
   return impl_->last_rows;
 }
 
-namespace {
-// Bands run side by side: pairs add up, and each stage lasts as long as its slowest band.
-void add_band_stats(ShadeStats& total, const ShadeStats& band) {
-  total.pairs_total += band.pairs_total;
-  total.pairs_evaluated += band.pairs_evaluated;
-  total.tile_size = band.tile_size;
-  total.seconds_cull = std::max(total.seconds_cull, band.seconds_cull);
-  total.seconds_build = std::max(total.seconds_build, band.seconds_build);
-  total.seconds_upload = std::max(total.seconds_upload, band.seconds_upload);
-  total.seconds_kernel = std::max(total.seconds_kernel, band.seconds_kernel);
-  total.seconds_read_back = std::max(total.seconds_read_back, band.seconds_read_back);
-}
-}  // namespace
-
 Image DeviceGroup::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options) {
   // One member, or a G-buffer that cannot be cut: the first member shades it whole (and
   // reports what is wrong with it).
@@ -193,7 +180,7 @@ Image DeviceGroup::shade(const GBuffer& gbuffer, const Scene& scene, const Shade
     if (!bands[member].valid()) continue;
     BandResult band = bands[member].get();
     seconds[member] = band.seconds;
-    if (options.stats != nullptr) add_band_stats(*options.stats, band.stats);
+    if (options.stats != nullptr) detail::add_parallel_band(*options.stats, band.stats);
     if (image.channels.empty()) {
       image.channels = band.image.channels;
       image.planes.resize(image.channels.size() * image.pixel_count());

@@ -45,4 +45,15 @@ struct SequenceOptions {
 
 PHONGCL_API void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence);
 
+// Shades a frame and writes it to the EXR file `path` band by band: each band of
+// `band_rows` rows (a multiple of 32; 0 chooses about 16 MiB of colour) is written as soon
+// as it is shaded, while the next one is shaded, so that the whole image is never in
+// memory (large frames, docs/api.md). The file's bytes are those save_image writes of
+// devices.shade's image; `options.stats` sums the bands (`bands` counts them where more
+// than one). Errors are shade's and save_image's: nothing is written under `path` unless
+// every band was shaded. No light-count AOV (its tiles are the whole frame's).
+PHONGCL_API void shade_to_exr(DeviceGroup& devices, const GBuffer& gbuffer, const Scene& scene,
+                              const ShadeOptions& options, const std::string& path,
+                              const SaveOptions& save = {}, int band_rows = 0);
+
 }  // namespace phongcl

@@ -136,7 +136,9 @@ struct ShadeStats {
   double seconds_upload = 0;     // G-buffer and scene to the device
   double seconds_kernel = 0;     // the shading kernel (device profiling)
   double seconds_read_back = 0;  // the image back to the host
-  int bands = 0;  // > 0: shaded in this many bands of rows, the device's buffers being too small
+  // > 0: shaded in this many bands of rows one after another (the device's buffers being
+  // too small for one shade, or shade_to_exr's bands)
+  int bands = 0;
 };
 
 // Tiled light culling (docs/skipping.md): `automatic` culls where a cheap estimate
