@@ -452,6 +452,62 @@ TEST_F(IoTest, GBufferRoundTrip) {
   EXPECT_EQ(in->spec().format, OIIO::TypeDesc::FLOAT);
 }
 
+TEST_F(IoTest, GBufferRowsAreThoseOfTheWholeFile) {
+  // 300 rows: bands across and within zip's 16-line blocks and strips, with a colour pass.
+  phongcl::GBuffer g = sample_gbuffer(37, 300, true);
+  phongcl::GBuffer::ColourPass& diffuse = g.colour_passes["DiffCol"];
+  for (std::vector<float>* plane : {&diffuse.r, &diffuse.g, &diffuse.b}) {
+    plane->resize(g.pixel_count());
+    for (std::size_t i = 0; i < plane->size(); ++i) (*plane)[i] = float(i % 97) / 97.0f;
+  }
+  phongcl::save_gbuffer(g, path("g.exr"));
+  EXPECT_EQ(phongcl::gbuffer_size(path("g.exr")), std::make_pair(37, 300));
+  const phongcl::GBuffer whole = phongcl::load_gbuffer(path("g.exr"), {}, {"DiffCol"});
+  for (const auto& [first, rows] : std::vector<std::pair<int, int>>{
+           {0, 300}, {0, 16}, {16, 100}, {7, 1}, {250, 50}, {299, 1}, {120, 0}}) {
+    const phongcl::GBuffer band =
+        phongcl::load_gbuffer_rows(path("g.exr"), first, rows, {}, {"DiffCol"});
+    const phongcl::GBuffer expected = whole.rows(first, rows);
+    SCOPED_TRACE("rows " + std::to_string(first) + " + " + std::to_string(rows));
+    expect_same_gbuffer(band, expected);
+    EXPECT_EQ(band.first_row, first);
+    EXPECT_EQ(band.colour_passes.at("DiffCol").b, expected.colour_passes.at("DiffCol").b);
+  }
+  EXPECT_EQ(phongcl::load_gbuffer_rows(path("g.exr"), 280, -1).height, 20);
+  for (const auto& [first, rows] : std::vector<std::pair<int, int>>{{290, 20}, {-1, 5}}) {
+    try {
+      phongcl::load_gbuffer_rows(path("g.exr"), first, rows);
+      FAIL() << "no error for rows " << first << " + " << rows;
+    } catch (const phongcl::Error& e) {
+      EXPECT_NE(
+          std::string(e.what()).find(path("g.exr") + ": rows " + std::to_string(first) + " to " +
+                                     std::to_string(first + rows) + " are not within its 300 rows"),
+          std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST_F(IoTest, ABandsBadMaterialIndexIsNamedByItsRowInTheFrame) {
+  phongcl::GBuffer g = sample_gbuffer(8, 200, false);
+  g.material.assign(g.pixel_count(), 0);
+  g.material[std::size_t(130) * 8 + 3] = 5;
+  phongcl::save_gbuffer(g, path("g.exr"));
+  const phongcl::GBuffer loaded = phongcl::load_gbuffer_rows(path("g.exr"), 112, 40);
+  const phongcl::GBuffer cut = phongcl::load_gbuffer(path("g.exr")).rows(96, 64).rows(16, 40);
+  for (const phongcl::GBuffer* band : {&loaded, &cut}) {
+    EXPECT_EQ(band->first_row, 112);
+    try {
+      phongcl::validate_material_indices(*band, 2);
+      FAIL() << "no error";
+    } catch (const phongcl::Error& e) {
+      EXPECT_NE(std::string(e.what()).find(": pixel (3, 130) has material index 5"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST_F(IoTest, GBufferLowercaseRgbNamesAndMaterialRounding) {
   // 4 x 1 pixels; channels in an unusual order, lowercase r/g/b suffixes.
   const std::vector<std::string> channels = {"n.r", "n.g", "n.b", "Material", "p.r", "p.g", "p.b"};

@@ -8,6 +8,7 @@
 #include <mutex>
 #include <set>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #ifdef PHONGCL_HAVE_MPI
@@ -172,25 +173,28 @@ int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices,
                                   const std::string& out, const ShadeOptions& options,
                                   const SaveOptions& save, const Limits& limits,
                                   const std::function<void(const Image&)>& written) {
-  // Every rank reads the inputs (a shared file system) and shades its band; an input
-  // error is the same on every rank, so rank 0 alone reports it.
+  // Every rank reads the scene and its band's rows of the G-buffer (a shared file system)
+  // and shades them. An error in the whole file is met by every rank; the lowest failing
+  // rank reports it, which for an error in some rows is the one whose band holds the first.
   Scene scene;
-  GBuffer gbuffer;
   Image band_image;
   std::string message;
-  int first_row = 0, rows = 0;
+  int width = 0, height = 0, first_row = 0, rows = 0;
   try {
     scene = load_scene(scene_path, limits);
-    gbuffer = load_gbuffer(gbuffer_path, limits, colour_passes_used(scene));
-    // Bands of whole 16-row steps (whole culling tiles and vectors), the rest to the last.
-    const int steps = (gbuffer.height + 15) / 16;
-    first_row = std::min(gbuffer.height, steps * job.rank() / job.size() * 16);
+    std::tie(width, height) = gbuffer_size(gbuffer_path, limits);
+    // Bands of whole 16-row steps (whole culling tiles, vectors and zip blocks of the
+    // file), the rest to the last.
+    const int steps = (height + 15) / 16;
+    first_row = std::min(height, steps * job.rank() / job.size() * 16);
     const int end_row = job.rank() + 1 == job.size()
-                            ? gbuffer.height
-                            : std::min(gbuffer.height, steps * (job.rank() + 1) / job.size() * 16);
+                            ? height
+                            : std::min(height, steps * (job.rank() + 1) / job.size() * 16);
     rows = end_row - first_row;
-    validate_material_indices(gbuffer, scene.materials.size());  // names the frame's pixel
-    band_image = devices.shade(gbuffer.rows(first_row, rows), scene, options);
+    const GBuffer band =
+        load_gbuffer_rows(gbuffer_path, first_row, rows, limits, colour_passes_used(scene));
+    validate_material_indices(band, scene.materials.size());  // names the frame's pixel
+    band_image = devices.shade(band, scene, options);
   } catch (const Error& error) {
     message = error.what();
   }
@@ -205,15 +209,15 @@ int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices,
   }
 
   // Gather the bands channel by channel into rank 0's image.
-  const std::size_t band_pixels = std::size_t(rows) * std::size_t(gbuffer.width);
+  const std::size_t band_pixels = std::size_t(rows) * std::size_t(width);
   std::vector<int> counts(std::size_t(job.size())), offsets(std::size_t(job.size()));
-  const int count = int(band_pixels), offset = first_row * gbuffer.width;
+  const int count = int(band_pixels), offset = first_row * width;
   MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
   MPI_Gather(&offset, 1, MPI_INT, offsets.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
   Image image;
   if (job.rank() == 0) {
-    image.width = gbuffer.width;
-    image.height = gbuffer.height;
+    image.width = width;
+    image.height = height;
     image.channels = band_image.channels;
     image.planes.resize(image.channels.size() * image.pixel_count());
   }
@@ -226,7 +230,7 @@ int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices,
     try {
       save_image(image, out, save);
       std::printf("wrote %s (%d ranks, bands of", out.c_str(), job.size());
-      for (int c : counts) std::printf(" %d", c / std::max(1, gbuffer.width));
+      for (int c : counts) std::printf(" %d", c / std::max(1, width));
       std::printf(" rows)\n");
       if (written) written(image);
     } catch (const Error& error) {

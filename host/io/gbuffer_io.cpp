@@ -103,8 +103,22 @@ struct Source {
 
 }  // namespace
 
+std::pair<int, int> gbuffer_size(const std::string& path, const Limits& limits) {
+  auto input = detail::open_image(path, limits, "openexr");
+  const std::vector<OIIO::ImageSpec> specs = detail::subimage_specs(*input);
+  const Triple position = find_triple(specs, path, "position", "P", "Position");
+  const OIIO::ImageSpec& spec = specs[std::size_t(position.subimage)];
+  detail::check_image_size(spec.width, spec.height, path, limits);
+  return {spec.width, spec.height};
+}
+
 GBuffer load_gbuffer(const std::string& path, const Limits& limits,
                      const std::vector<std::string>& colour_passes) {
+  return load_gbuffer_rows(path, 0, -1, limits, colour_passes);
+}
+
+GBuffer load_gbuffer_rows(const std::string& path, int first_row, int row_count,
+                          const Limits& limits, const std::vector<std::string>& colour_passes) {
   auto input =
       detail::open_image(path, limits, "openexr");  // docs/formats.md: G-buffers are OpenEXR
   const std::vector<OIIO::ImageSpec> specs = detail::subimage_specs(*input);
@@ -159,10 +173,17 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits,
   const OIIO::ImageSpec& main_spec = specs[std::size_t(position.subimage)];
   // Every part read has this size (checked below).
   detail::check_image_size(main_spec.width, main_spec.height, path, limits);
+  if (row_count < 0) row_count = main_spec.height - first_row;
+  if (first_row < 0 || first_row + row_count > main_spec.height) {
+    throw Error(path + ": rows " + std::to_string(first_row) + " to " +
+                std::to_string(first_row + row_count) + " are not within its " +
+                std::to_string(main_spec.height) + " rows");
+  }
   GBuffer gbuffer;
   gbuffer.name = path;
   gbuffer.width = main_spec.width;
-  gbuffer.height = main_spec.height;
+  gbuffer.height = row_count;
+  gbuffer.first_row = first_row;
   // Every plane at its final size, read into in place: the G-buffer's memory is its planes
   // and one strip of the file's pixels (detail::read_planes).
   const std::size_t n = gbuffer.pixel_count();
@@ -202,10 +223,10 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits,
       ++last;
     }
     const OIIO::ImageSpec& spec = specs[std::size_t(s)];
-    if (spec.width != gbuffer.width || spec.height != gbuffer.height) {
+    if (spec.width != main_spec.width || spec.height != main_spec.height) {
       throw Error(path + ": the G-buffer channels are in parts of different sizes (" +
-                  std::to_string(gbuffer.width) + " x " + std::to_string(gbuffer.height) + " and " +
-                  std::to_string(spec.width) + " x " + std::to_string(spec.height) + ")");
+                  std::to_string(main_spec.width) + " x " + std::to_string(main_spec.height) +
+                  " and " + std::to_string(spec.width) + " x " + std::to_string(spec.height) + ")");
     }
     const int begin = sources[first].channel;
     std::vector<detail::PlaneTarget> planes;  // one per channel of the run
@@ -213,7 +234,8 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits,
       if (i == first || sources[i].channel != sources[i - 1].channel)
         planes.push_back(sources[i].plane);
     }
-    detail::read_planes(*input, path, s, begin, sources[last - 1].channel + 1, planes);
+    detail::read_planes(*input, path, s, begin, sources[last - 1].channel + 1, planes, first_row,
+                        row_count);
     for (std::size_t i = first + 1; i < last; ++i) {
       if (sources[i].channel != sources[i - 1].channel) continue;
       // The same channel as the source before: read there as floats or as indices.

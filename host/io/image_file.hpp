@@ -50,13 +50,15 @@ struct PlaneTarget {
   int32_t* material_indices = nullptr;  // converted by material_index_from_float
 };
 
-// Reads channels [begin, end) of a subimage's data window into planes: planes[c - begin]
-// receives width * height values, row-major. The file is read in strips of rows, so that
-// besides the planes only one strip of pixels is held at a time. Throws Error naming
+// Reads channels [begin, end) of rows [first_row, first_row + row_count) of a subimage's
+// data window into planes: planes[c - begin] receives width * row_count values,
+// row-major (row_count < 0: to the last row). The file is read in strips of rows, so that
+// besides the planes only one strip of pixels is held at a time; rows outside the range
+// are not decoded (but for the blocks of lines they share). Throws Error naming
 // `path` when the pixels cannot be read (a truncated or corrupt file) or the image is deep
 // or volumetric.
 void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin, int end,
-                 const std::vector<PlaneTarget>& planes);
+                 const std::vector<PlaneTarget>& planes, int first_row = 0, int row_count = -1);
 
 // Rows per strip of `width` pixels of `channels` floats when files are read and written
 // strip by strip: about 16 MiB, a multiple of 32 rows, 32 to 256 rows.

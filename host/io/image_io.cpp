@@ -125,7 +125,7 @@ int strip_rows(std::size_t width, std::size_t channels) {
 }
 
 void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin, int end,
-                 const std::vector<PlaneTarget>& planes) {
+                 const std::vector<PlaneTarget>& planes, int first_row, int row_count) {
   const OIIO::ImageSpec spec = input.spec(subimage, 0);
   if (spec.deep || spec.depth > 1) throw Error(path + ": deep and volume images are not supported");
   if (spec.width <= 0 || spec.height <= 0 || begin < 0 || end <= begin || end > spec.nchannels ||
@@ -139,12 +139,19 @@ void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage,
       checked_multiply(width, std::size_t(spec.height), path, "the pixel data size");
   checked_multiply(checked_multiply(n, count, path, "the pixel data size"), sizeof(float), path,
                    "the pixel data size");
-  const int strip_height = std::min(strip_rows(width, count), spec.height);
+  if (row_count < 0) row_count = spec.height - first_row;
+  if (first_row < 0 || first_row + row_count > spec.height) {
+    throw Error(path + ": rows " + std::to_string(first_row) + " to " +
+                std::to_string(first_row + row_count) + " are not within its " +
+                std::to_string(spec.height) + " rows");
+  }
+  const int strip_height = std::max(1, std::min(strip_rows(width, count), row_count));
   std::vector<float> strip(width * count * std::size_t(strip_height));
-  for (int first = 0; first < spec.height; first += strip_height) {
-    const int rows = std::min(strip_height, spec.height - first);
-    if (!input.read_scanlines(subimage, 0, spec.y + first, spec.y + first + rows, 0, begin, end,
-                              OIIO::TypeDesc::FLOAT, strip.data())) {
+  for (int first = 0; first < row_count; first += strip_height) {
+    const int rows = std::min(strip_height, row_count - first);
+    const int y = spec.y + first_row + first;
+    if (!input.read_scanlines(subimage, 0, y, y + rows, 0, begin, end, OIIO::TypeDesc::FLOAT,
+                              strip.data())) {
       throw Error(path + ": cannot read pixels (" + one_line(input.geterror()) + ")");
     }
     const std::size_t offset = std::size_t(first) * width;

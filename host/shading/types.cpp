@@ -113,13 +113,13 @@ bool GBuffer::planes_match_size() const {
   return material.empty() || material.size() == count;
 }
 
-GBuffer GBuffer::rows(int first_row, int row_count) const {
-  if (first_row < 0 || row_count < 0 || first_row + row_count > height || !planes_match_size()) {
-    throw Error(name + ": rows " + std::to_string(first_row) + " to " +
-                std::to_string(first_row + row_count) + " are not within the G-buffer's " +
+GBuffer GBuffer::rows(int first, int row_count) const {
+  if (first < 0 || row_count < 0 || first + row_count > height || !planes_match_size()) {
+    throw Error(name + ": rows " + std::to_string(first) + " to " +
+                std::to_string(first + row_count) + " are not within the G-buffer's " +
                 std::to_string(height) + " rows");
   }
-  const std::size_t begin = std::size_t(first_row) * std::size_t(width);
+  const std::size_t begin = std::size_t(first) * std::size_t(width);
   const std::size_t end = begin + std::size_t(row_count) * std::size_t(width);
   auto slice = [&](const auto& plane) {
     using Plane = std::decay_t<decltype(plane)>;
@@ -131,6 +131,7 @@ GBuffer GBuffer::rows(int first_row, int row_count) const {
   band.width = width;
   band.height = row_count;
   band.name = name;
+  band.first_row = first_row + first;
   band.position_x = slice(position_x);
   band.position_y = slice(position_y);
   band.position_z = slice(position_z);
@@ -246,9 +247,9 @@ void validate_material_indices(const GBuffer& gbuffer, std::size_t material_coun
     const int32_t index = implicit_zero ? 0 : gbuffer.material[i];
     if (index < 0 || std::size_t(index) < material_count) continue;  // negative: background
     const std::size_t w = std::size_t(gbuffer.width);
-    throw Error(gbuffer.name + ": pixel (" + std::to_string(i % w) + ", " + std::to_string(i / w) +
-                ") has material index " + std::to_string(index) + " but the scene has " +
-                std::to_string(material_count) +
+    throw Error(gbuffer.name + ": pixel (" + std::to_string(i % w) + ", " +
+                std::to_string(i / w + std::size_t(gbuffer.first_row)) + ") has material index " +
+                std::to_string(index) + " but the scene has " + std::to_string(material_count) +
                 (material_count == 1 ? " material" : " materials"));
   }
 }

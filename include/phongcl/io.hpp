@@ -3,6 +3,7 @@
 #include <phongcl/export.hpp>
 #include <phongcl/types.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace phongcl {
@@ -24,6 +25,16 @@ PHONGCL_API void save_scene(const Scene& scene, const std::string& path);
 // from its header, before any pixel is read.
 PHONGCL_API GBuffer load_gbuffer(const std::string& path, const Limits& limits = {},
                                  const std::vector<std::string>& colour_passes = {});
+// Rows [first_row, first_row + row_count) of a G-buffer file only (row_count < 0: to the
+// last row): the other rows are not decoded, but for the blocks of lines they share with
+// these (16 rows for zip). For several processes that each shade a band of one large frame.
+// The result's first_row is `first_row`. The same errors as load_gbuffer, and rows outside
+// the file's.
+PHONGCL_API GBuffer load_gbuffer_rows(const std::string& path, int first_row, int row_count,
+                                      const Limits& limits = {},
+                                      const std::vector<std::string>& colour_passes = {});
+// The width and height of a G-buffer file, from its header (refused beyond `limits`).
+PHONGCL_API std::pair<int, int> gbuffer_size(const std::string& path, const Limits& limits = {});
 // Writes P.X P.Y P.Z N.X N.Y N.Z material and each colour pass's <name>.R/G/B as float
 // channels.
 PHONGCL_API void save_gbuffer(const GBuffer& gbuffer, const std::string& path);

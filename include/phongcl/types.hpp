@@ -78,6 +78,9 @@ struct PHONGCL_API GBuffer {
   std::vector<float> normal_x, normal_y, normal_z;
   std::vector<int32_t> material;  // empty: material 0 everywhere
   std::string name = "gbuffer";   // what errors call it: load_gbuffer sets the file's path
+  // Where a band's rows start in its frame (rows(), load_gbuffer_rows): errors name the
+  // frame's pixels. 0 for a whole frame.
+  int first_row = 0;
   // Per-pixel colours by pass name ("DiffCol"), each three planes R, G, B of width * height
   // values, for the materials' ambient_pass, diffuse_pass and specular_pass. load_gbuffer
   // reads only the passes it is asked for.
@@ -93,9 +96,9 @@ struct PHONGCL_API GBuffer {
   void set_pixel(std::size_t index, Vec3 position, Vec3 normal, int32_t material_index = 0);
   // Whether every plane holds width * height values (the material plane may be empty).
   bool planes_match_size() const;
-  // Rows [first_row, first_row + row_count) as a G-buffer of their own (a band of the
-  // frame), colour passes and name included.
-  GBuffer rows(int first_row, int row_count) const;
+  // Rows [first, first + row_count) as a G-buffer of their own (a band of the frame),
+  // colour passes and name included.
+  GBuffer rows(int first, int row_count) const;
 };
 
 // A shaded image as planes of floats, one plane per named channel, each width*height
