@@ -10,7 +10,8 @@
 #
 # It works on a copy of the working tree's tracked files in build-mutation/ (the tree itself
 # is never changed), builds there once, then for each mutation: applies it (the original
-# text must occur in the file, else the list is out of date and the run fails), rebuilds
+# text must occur in the file, else the list is out of date and the run fails; every
+# occurrence is replaced), rebuilds
 # what it touches (a kernel change rebuilds only the embedded source and the library),
 # runs the tests, and restores the file.
 set -euo pipefail
@@ -48,6 +49,8 @@ mutations=(
   "composed colour passes ignored|host/shading/context.cpp|plane[i] = (*plane_of(passes[std::size_t(m)]))[i];|plane[i] = 1.0f;|"
   "negative colour-pass values not background|kernels/phong.cl|geometry &= isfinite(factors[c]) & (factors[c] >= 0);|geometry &= isfinite(factors[c]);|"
   "error measure with a floor of 1e-3 instead of 1e-6|host/shading/compare.cpp|const double floor = 1e-6 * largest;|const double floor = 1e-3 * largest;|"
+  "banded EXR output repeats its second band|host/shading/shade_to_exr.cpp|shade_band, first_row + band_rows)|shade_band, band_rows)|ShadeToExr.*"
+  "a band of a G-buffer file read from the top|host/io/image_io.cpp|const int y = spec.y + first_row + first;|const int y = spec.y + first;|IoTest.*"
 )
 
 # Splits one entry into name, file, original, mutated, filter ("\|" is a literal bar).
