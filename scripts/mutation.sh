@@ -11,9 +11,8 @@
 # It works on a copy of the working tree's tracked files in build-mutation/ (the tree itself
 # is never changed), builds there once, then for each mutation: applies it (the original
 # text must occur in the file, else the list is out of date and the run fails; every
-# occurrence is replaced), rebuilds
-# what it touches (a kernel change rebuilds only the embedded source and the library),
-# runs the tests, and restores the file.
+# occurrence is replaced), rebuilds what it touches (a kernel change rebuilds only the
+# embedded source and the library), runs the tests, and restores the file.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=build-mutation
