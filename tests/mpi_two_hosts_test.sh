@@ -12,6 +12,13 @@ mpiexec=$1 tool=$2 make_frames=$3 work=$4 ranks=$5
 skip() { echo "SKIP: $*"; exit 77; }
 [ "$(id -u)" = 0 ] || skip "needs root to make network namespaces"
 command -v ip >/dev/null || skip "needs ip (iproute2)"
+# In a mount namespace of its own: `ip netns add` mounts under /run/netns, and those mounts
+# (with the namespaces they hold) go when the test's processes do, however it ends, and
+# never show on the machine (or in a fresh-machine chroot, which must unmount all to go).
+if [ -z "${PHONGCL_OWN_MOUNTS:-}" ]; then
+  unshare --mount --propagation private true 2>/dev/null || skip "cannot make a mount namespace"
+  PHONGCL_OWN_MOUNTS=1 exec unshare --mount --propagation private "$0" "$@"
+fi
 
 # Names unique to this run (network interface names have at most 15 characters).
 host_a=pcl$$a host_b=pcl$$b
