@@ -5,8 +5,8 @@
 # transport) and rank 0's mpirun starts the other host's daemon through a launcher, as
 # ssh would. Both hosts see this machine's file system, as a cluster's shared one.
 # Usage: mpi_two_hosts_test.sh MPIEXEC TOOL MAKE_FRAMES WORK_DIR RANKS
-# Skipped (exit 77) where network namespaces cannot be made: not root, no iproute2, or a
-# container without the right to.
+# Skipped (exit 77) where network namespaces cannot be made or kept private: not root, no
+# iproute2, a container without the right to, or a chroot (the fresh-machine stage's).
 set -euo pipefail
 mpiexec=$1 tool=$2 make_frames=$3 work=$4 ranks=$5
 skip() { echo "SKIP: $*"; exit 77; }
@@ -16,7 +16,7 @@ command -v ip >/dev/null || skip "needs ip (iproute2)"
 # (with the namespaces they hold) go when the test's processes do, however it ends, and
 # never show on the machine (or in a fresh-machine chroot, which must unmount all to go).
 if [ -z "${PHONGCL_OWN_MOUNTS:-}" ]; then
-  unshare --mount --propagation private true 2>/dev/null || skip "cannot make a mount namespace"
+  unshare --mount --propagation private true 2>/dev/null || skip "cannot make a private mount namespace (in a chroot, / is not a mount point)"
   PHONGCL_OWN_MOUNTS=1 exec unshare --mount --propagation private "$0" "$@"
 fi
 
