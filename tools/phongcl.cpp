@@ -59,8 +59,8 @@ double seconds_since(Clock::time_point start) {
 
 // The stage times of one shade on stderr; load and save where they are >= 0 (a frame of a
 // sequence is loaded and saved on other threads, overlapping the shading).
-// Times < 0 are not printed; `save_overlapped`: the save ran beside the shade (bands
-// written as they were shaded), its time from the shade's start.
+// `save_overlapped`: the save ran beside the shade (bands written as they were shaded),
+// its time counted from the shade's start.
 void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double seconds_save,
                  bool save_overlapped = false) {
   const double share =
