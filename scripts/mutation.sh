@@ -48,7 +48,7 @@ mutations=(
   "composed colour passes ignored|host/shading/context.cpp|plane[i] = (*plane_of(passes[std::size_t(m)]))[i];|plane[i] = 1.0f;|"
   "negative colour-pass values not background|kernels/phong.cl|geometry &= isfinite(factors[c]) & (factors[c] >= 0);|geometry &= isfinite(factors[c]);|"
   "error measure with a floor of 1e-3 instead of 1e-6|host/shading/compare.cpp|const double floor = 1e-6 * largest;|const double floor = 1e-3 * largest;|"
-  "banded EXR output repeats its second band|host/shading/shade_to_exr.cpp|shade_band, first_row + band_rows)|shade_band, band_rows)|ShadeToExr.*"
+  "banded EXR output repeats its second band|host/shading/shade_to_exr.cpp|const int following = first_row + band_rows;|const int following = band_rows;|ShadeToExr.*"
   "a band of a G-buffer file read from the top|host/io/image_io.cpp|const int y = spec.y + first_row + first;|const int y = spec.y + first;|IoTest.*"
 )
 

@@ -226,6 +226,49 @@ TEST_F(ShadeToExr, BandsWriteTheBytesOfOneShade) {
   }
 }
 
+TEST_F(ShadeToExr, BandsReadFromTheFileWriteTheBytesOfOneShade) {
+  DeviceGroup devices;
+  made_.gbuffer.colour_passes.clear();
+  save_gbuffer(made_.gbuffer, path("g.exr"));
+  for (const bool aov : {false, true}) {
+    ShadeOptions options;
+    options.aov = aov;
+    const std::string whole = path("whole.exr");
+    save_image(devices.shade(load_gbuffer(path("g.exr")), made_.scene, options), whole);
+    for (const int band_rows : {32, 0}) {
+      ShadeStats stats;
+      options.stats = &stats;
+      const std::string banded = path("banded.exr");
+      shade_file_to_exr(devices, path("g.exr"), made_.scene, options, banded, {}, {}, band_rows);
+      EXPECT_EQ(file_bytes(banded), file_bytes(whole)) << "aov " << aov << ", " << band_rows;
+      EXPECT_EQ(stats.bands, band_rows == 32 ? 10 : 2);
+      fs::remove(banded);
+      options.stats = nullptr;
+    }
+  }
+  // A bad material index in the seventh band of 32 rows: named by its frame row, after
+  // six bands were shaded; nothing written.
+  GBuffer bad = made_.gbuffer;
+  bad.material.assign(bad.pixel_count(), 0);
+  bad.material[std::size_t(200) * 96 + 11] = 4;
+  save_gbuffer(bad, path("bad.exr"));
+  try {
+    shade_file_to_exr(devices, path("bad.exr"), made_.scene, {}, path("out.exr"), {}, {}, 32);
+    FAIL() << "no error";
+  } catch (const Error& error) {
+    EXPECT_EQ(std::string(error.what()),
+              path("bad.exr") + ": pixel (11, 200) has material index 4 but the scene has " +
+                  std::to_string(made_.scene.materials.size()) + " material" +
+                  (made_.scene.materials.size() == 1 ? "" : "s"));
+  }
+  EXPECT_THROW(shade_file_to_exr(devices, path("missing.exr"), made_.scene, {}, path("out.exr")),
+               Error);
+  EXPECT_FALSE(fs::exists(path("out.exr")));
+  for (const auto& entry : fs::directory_iterator(dir_)) {
+    EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << entry.path();
+  }
+}
+
 TEST_F(ShadeToExr, ErrorsNameTheFrameAndWriteNothing) {
   DeviceGroup devices;
   const std::string out = path("out.exr");

@@ -59,8 +59,8 @@ double seconds_since(Clock::time_point start) {
 
 // The stage times of one shade on stderr; load and save where they are >= 0 (a frame of a
 // sequence is loaded and saved on other threads, overlapping the shading).
-// `save_overlapped`: the save ran beside the shade (bands written as they were shaded),
-// its time counted from the shade's start.
+// `save_overlapped`: bands were read, shaded and written side by side; `seconds_save`
+// is then the time of all of it, from reading the scene to the file in place.
 void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double seconds_save,
                  bool save_overlapped = false) {
   const double share =
@@ -81,7 +81,8 @@ void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double s
                stats.seconds_cull, stats.seconds_build, stats.seconds_upload, stats.seconds_kernel,
                stats.seconds_read_back);
   if (seconds_save >= 0) {
-    std::fprintf(stderr, save_overlapped ? ", shade and save (overlapped) %.4f s" : ", save %.4f s",
+    std::fprintf(stderr,
+                 save_overlapped ? ", read, shade and save (overlapped) %.4f s" : ", save %.4f s",
                  seconds_save);
   }
   std::fprintf(stderr, "\n");
@@ -497,18 +498,19 @@ int main(int argc, char** argv) {
       check_output_is_not_input(render_out, {gbuffer_path, scene_path});
       const Clock::time_point load_start = Clock::now();
       const phongcl::Scene scene = phongcl::load_scene(scene_path, limits);
+      // An EXR is read, shaded and written band by band (neither the G-buffer nor the
+      // image ever whole in memory), but for the light-count heat map, which needs the
+      // whole frame's tiles.
+      if (has_extension(render_out, ".exr") && !options.light_count_aov) {
+        phongcl::shade_file_to_exr(devices, gbuffer_path, scene, options, render_out, save_options,
+                                   limits);
+        std::printf("wrote %s\n", render_out.c_str());
+        if (stats) print_stats(shade_stats, -1, seconds_since(load_start), true);
+        return 0;
+      }
       const phongcl::GBuffer gbuffer =
           phongcl::load_gbuffer(gbuffer_path, limits, phongcl::colour_passes_used(scene));
       const double seconds_load = seconds_since(load_start);
-      // An EXR is written band by band as it is shaded (the whole image never in memory),
-      // but for the light-count heat map, which needs the whole frame's tiles.
-      if (has_extension(render_out, ".exr") && !options.light_count_aov) {
-        const Clock::time_point shade_start = Clock::now();
-        phongcl::shade_to_exr(devices, gbuffer, scene, options, render_out, save_options);
-        std::printf("wrote %s\n", render_out.c_str());
-        if (stats) print_stats(shade_stats, seconds_load, seconds_since(shade_start), true);
-        return 0;
-      }
       const phongcl::Image image = devices.shade(gbuffer, scene, options);
       const Clock::time_point save_start = Clock::now();
       phongcl::save_image(image, render_out, save_options);

@@ -1,6 +1,8 @@
 // A frame shaded in bands of rows, each written to its EXR file as soon as it is shaded
-// (include/phongcl/sequence.hpp): the whole image is never in memory.
+// (include/phongcl/sequence.hpp): the whole image is never in memory, and with
+// shade_file_to_exr not the whole G-buffer either.
 
+#include <functional>
 #include <future>
 #include <phongcl/error.hpp>
 #include <phongcl/sequence.hpp>
@@ -9,30 +11,31 @@
 #include "image_file.hpp"
 
 namespace phongcl {
+namespace {
 
-void shade_to_exr(DeviceGroup& devices, const GBuffer& gbuffer, const Scene& scene,
-                  const ShadeOptions& options, const std::string& path, const SaveOptions& save,
-                  int band_rows) {
+// The arguments both entry points check before any work.
+void check_banded_output(const ShadeOptions& options, const std::string& path,
+                         const SaveOptions& save, int band_rows) {
   if (options.light_count_aov) {
-    throw Error(path + ": shade_to_exr has no light-count AOV (its tiles are the whole " +
-                "frame's); use shade and save_image");
+    throw Error(path + ": no light-count AOV in bands (its tiles are the whole frame's); " +
+                "use shade and save_image");
   }
   if (band_rows < 0 || band_rows % 32 != 0) {
     throw Error(path + ": bands of " + std::to_string(band_rows) +
                 " rows (expected a multiple of 32, or 0 to choose)");
   }
   detail::check_exr_output(path, save.compression);
-  if (gbuffer.width <= 0 || gbuffer.height <= 0 || !gbuffer.planes_match_size()) {
-    // Not cut into bands: the shade says what is wrong with it.
-    save_image(devices.shade(gbuffer, scene, options), path, save);
-    return;
-  }
-  // On the whole frame, so that an error names the frame's pixel, not a band's.
-  validate_scene(scene);
-  validate_material_indices(gbuffer, scene.materials.size());
-  // About 16 MiB of colour per band by default.
-  if (band_rows == 0) band_rows = detail::strip_rows(std::size_t(gbuffer.width), 3);
+}
 
+// Rows [first_row, first_row + rows) of the frame's G-buffer.
+using BandSource = std::function<GBuffer(int first_row, int rows)>;
+
+// The band loop: while band k is written, band k + 1 is read (from `band_of`) and shaded.
+void shade_bands_to_exr(DeviceGroup& devices, int width, int height, const BandSource& band_of,
+                        const Scene& scene, const ShadeOptions& options, const std::string& path,
+                        const SaveOptions& save, int band_rows) {
+  // About 16 MiB of colour per band by default.
+  if (band_rows == 0) band_rows = detail::strip_rows(std::size_t(width), 3);
   struct Band {
     Image image;
     ShadeStats stats;
@@ -41,9 +44,8 @@ void shade_to_exr(DeviceGroup& devices, const GBuffer& gbuffer, const Scene& sce
     Band band;
     ShadeOptions band_options = options;
     band_options.stats = options.stats != nullptr ? &band.stats : nullptr;
-    band.image =
-        devices.shade(gbuffer.rows(first_row, std::min(band_rows, gbuffer.height - first_row)),
-                      scene, band_options);
+    band.image = devices.shade(band_of(first_row, std::min(band_rows, height - first_row)), scene,
+                               band_options);
     return band;
   };
   ShadeStats total;
@@ -52,24 +54,62 @@ void shade_to_exr(DeviceGroup& devices, const GBuffer& gbuffer, const Scene& sce
     if (options.stats != nullptr) detail::add_sequential_band(total, band.stats);
     return band;
   };
-  // The first band gives the channels; while a band is written, the next one is shaded.
+  // The first band gives the file's channels.
   std::future<Band> next = std::async(std::launch::async, shade_band, 0);
   Band current = take(next);
-  if (band_rows < gbuffer.height) next = std::async(std::launch::async, shade_band, band_rows);
-  detail::write_float_exr_strips(
-      path, gbuffer.width, gbuffer.height, current.image.channels, save.compression, band_rows,
-      [&](int first_row, int rows, float* strip) {
-        if (first_row > 0) {
-          current = take(next);
-          if (first_row + band_rows < gbuffer.height)
-            next = std::async(std::launch::async, shade_band, first_row + band_rows);
-        }
-        detail::interleave_rows(current.image, 0, rows, strip);
-      });
+  if (band_rows < height) next = std::async(std::launch::async, shade_band, band_rows);
+  // Strip k is band k: while it is written, band k + 1 is read and shaded.
+  auto fill_strip = [&](int first_row, int rows, float* strip) {
+    if (first_row > 0) {
+      current = take(next);
+      const int following = first_row + band_rows;
+      if (following < height) next = std::async(std::launch::async, shade_band, following);
+    }
+    detail::interleave_rows(current.image, 0, rows, strip);
+  };
+  detail::write_float_exr_strips(path, width, height, current.image.channels, save.compression,
+                                 band_rows, fill_strip);
   if (options.stats != nullptr) {
     if (total.bands == 1) total.bands = 0;  // one band: as shade reports it
     *options.stats = total;
   }
+}
+
+}  // namespace
+
+void shade_to_exr(DeviceGroup& devices, const GBuffer& gbuffer, const Scene& scene,
+                  const ShadeOptions& options, const std::string& path, const SaveOptions& save,
+                  int band_rows) {
+  check_banded_output(options, path, save, band_rows);
+  if (gbuffer.width <= 0 || gbuffer.height <= 0 || !gbuffer.planes_match_size()) {
+    // Not cut into bands: the shade says what is wrong with it.
+    save_image(devices.shade(gbuffer, scene, options), path, save);
+    return;
+  }
+  // Before any band is shaded.
+  validate_scene(scene);
+  validate_material_indices(gbuffer, scene.materials.size());
+  shade_bands_to_exr(
+      devices, gbuffer.width, gbuffer.height,
+      [&](int first_row, int rows) { return gbuffer.rows(first_row, rows); }, scene, options, path,
+      save, band_rows);
+}
+
+void shade_file_to_exr(DeviceGroup& devices, const std::string& gbuffer_path, const Scene& scene,
+                       const ShadeOptions& options, const std::string& path,
+                       const SaveOptions& save, const Limits& limits, int band_rows) {
+  check_banded_output(options, path, save, band_rows);
+  validate_scene(scene);
+  const auto [width, height] = gbuffer_size(gbuffer_path, limits);
+  const std::vector<std::string> passes = colour_passes_used(scene);
+  shade_bands_to_exr(
+      devices, width, height,
+      [&](int first_row, int rows) {
+        GBuffer band = load_gbuffer_rows(gbuffer_path, first_row, rows, limits, passes);
+        validate_material_indices(band, scene.materials.size());  // named by its frame row
+        return band;
+      },
+      scene, options, path, save, band_rows);
 }
 
 }  // namespace phongcl

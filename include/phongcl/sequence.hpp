@@ -55,5 +55,13 @@ PHONGCL_API void render_sequence(DeviceGroup& devices, const SequenceOptions& se
 PHONGCL_API void shade_to_exr(DeviceGroup& devices, const GBuffer& gbuffer, const Scene& scene,
                               const ShadeOptions& options, const std::string& path,
                               const SaveOptions& save = {}, int band_rows = 0);
+// The same from the G-buffer file `gbuffer_path`, each band's rows read as the band is
+// needed (load_gbuffer_rows), so that neither the image nor the G-buffer is ever whole in
+// memory, and reading overlaps shading and writing. The bytes are those of load_gbuffer,
+// shade and save_image; a bad material index stops it at its band, nothing written.
+PHONGCL_API void shade_file_to_exr(DeviceGroup& devices, const std::string& gbuffer_path,
+                                   const Scene& scene, const ShadeOptions& options,
+                                   const std::string& path, const SaveOptions& save = {},
+                                   const Limits& limits = {}, int band_rows = 0);
 
 }  // namespace phongcl
