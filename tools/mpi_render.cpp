@@ -191,10 +191,10 @@ int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices,
                             ? height
                             : std::min(height, steps * (job.rank() + 1) / job.size() * 16);
     rows = end_row - first_row;
-    const GBuffer band =
-        load_gbuffer_rows(gbuffer_path, first_row, rows, limits, colour_passes_used(scene));
-    validate_material_indices(band, scene.materials.size());  // names the frame's pixel
-    band_image = devices.shade(band, scene, options);
+    // The shade checks the band's material indices, naming pixels by their frame row.
+    band_image = devices.shade(
+        load_gbuffer_rows(gbuffer_path, first_row, rows, limits, colour_passes_used(scene)), scene,
+        options);
   } catch (const Error& error) {
     message = error.what();
   }

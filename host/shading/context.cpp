@@ -360,7 +360,7 @@ int Context::Impl::rows_per_band(const GBuffer& gbuffer, const ShadeOptions& opt
 
 void Context::Impl::shade_in_bands(Context& owner, const GBuffer& gbuffer, const Scene& scene,
                                    const ShadeOptions& options, Image& image, int band_rows) const {
-  validate(gbuffer, scene, options.mode);  // on the whole frame: errors name its pixels
+  // Each band's shade validates it, naming pixels by their row in the frame.
   ShadeOptions band_options = options;
   ShadeStats band_stats;
   if (options.stats != nullptr) {

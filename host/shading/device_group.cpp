@@ -137,9 +137,9 @@ Image DeviceGroup::shade(const GBuffer& gbuffer, const Scene& scene, const Shade
     impl_->last_rows.front() = gbuffer.height;
     return image;
   }
-  // On the whole frame, so that an error names the frame's pixel, not a band's.
+  // Before any member starts. Each band's shade checks its pixels, naming them by their
+  // row in the frame (GBuffer::first_row): no pass over the whole frame here.
   validate_scene(scene);
-  validate_material_indices(gbuffer, scene.materials.size());
 
   std::vector<int> rows;
   {

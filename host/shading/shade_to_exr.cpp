@@ -86,9 +86,8 @@ void shade_to_exr(DeviceGroup& devices, const GBuffer& gbuffer, const Scene& sce
     save_image(devices.shade(gbuffer, scene, options), path, save);
     return;
   }
-  // Before any band is shaded.
+  // Before any band is shaded; each band's shade checks its pixels (named by frame row).
   validate_scene(scene);
-  validate_material_indices(gbuffer, scene.materials.size());
   shade_bands_to_exr(
       devices, gbuffer.width, gbuffer.height,
       [&](int first_row, int rows) { return gbuffer.rows(first_row, rows); }, scene, options, path,
@@ -105,9 +104,7 @@ void shade_file_to_exr(DeviceGroup& devices, const std::string& gbuffer_path, co
   shade_bands_to_exr(
       devices, width, height,
       [&](int first_row, int rows) {
-        GBuffer band = load_gbuffer_rows(gbuffer_path, first_row, rows, limits, passes);
-        validate_material_indices(band, scene.materials.size());  // named by its frame row
-        return band;
+        return load_gbuffer_rows(gbuffer_path, first_row, rows, limits, passes);
       },
       scene, options, path, save, band_rows);
 }
