@@ -173,12 +173,7 @@ GBuffer load_gbuffer_rows(const std::string& path, int first_row, int row_count,
   const OIIO::ImageSpec& main_spec = specs[std::size_t(position.subimage)];
   // Every part read has this size (checked below).
   detail::check_image_size(main_spec.width, main_spec.height, path, limits);
-  if (row_count < 0) row_count = main_spec.height - first_row;
-  if (first_row < 0 || first_row + row_count > main_spec.height) {
-    throw Error(path + ": rows " + std::to_string(first_row) + " to " +
-                std::to_string(first_row + row_count) + " are not within its " +
-                std::to_string(main_spec.height) + " rows");
-  }
+  row_count = detail::rows_within(path, first_row, row_count, main_spec.height);
   GBuffer gbuffer;
   gbuffer.name = path;
   gbuffer.width = main_spec.width;

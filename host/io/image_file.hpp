@@ -10,6 +10,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <phongcl/error.hpp>
 #include <phongcl/types.hpp>
 #include <string>
 #include <vector>
@@ -52,13 +53,26 @@ struct PlaneTarget {
 
 // Reads channels [begin, end) of rows [first_row, first_row + row_count) of a subimage's
 // data window into planes: planes[c - begin] receives width * row_count values,
-// row-major (row_count < 0: to the last row). The file is read in strips of rows, so that
-// besides the planes only one strip of pixels is held at a time; rows outside the range
-// are not decoded (but for the blocks of lines they share). Throws Error naming
-// `path` when the pixels cannot be read (a truncated or corrupt file) or the image is deep
-// or volumetric.
+// row-major (the caller checks the rows: rows_within). The file is read in strips of
+// rows, so that besides the planes only one strip of pixels is held at a time; rows
+// outside the range are not decoded (but for the blocks of lines they share). Throws
+// Error naming `path` when the pixels cannot be read (a truncated or corrupt file) or the
+// image is deep or volumetric.
 void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin, int end,
-                 const std::vector<PlaneTarget>& planes, int first_row = 0, int row_count = -1);
+                 const std::vector<PlaneTarget>& planes, int first_row, int row_count);
+
+// The number of rows of [first_row, first_row + row_count) (row_count < 0: to the last
+// row) of an image `height` rows high; throws Error naming `path` where they are not
+// within it.
+inline int rows_within(const std::string& path, int first_row, int row_count, int height) {
+  if (row_count < 0) row_count = height - first_row;
+  if (first_row < 0 || first_row + row_count > height) {
+    throw Error(path + ": rows " + std::to_string(first_row) + " to " +
+                std::to_string(first_row + row_count) + " are not within its " +
+                std::to_string(height) + " rows");
+  }
+  return row_count;
+}
 
 // Rows per strip of `width` pixels of `channels` floats when files are read and written
 // strip by strip: about 16 MiB, a multiple of 32 rows, 32 to 256 rows.

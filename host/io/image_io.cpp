@@ -129,8 +129,9 @@ void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage,
   const OIIO::ImageSpec spec = input.spec(subimage, 0);
   if (spec.deep || spec.depth > 1) throw Error(path + ": deep and volume images are not supported");
   if (spec.width <= 0 || spec.height <= 0 || begin < 0 || end <= begin || end > spec.nchannels ||
-      planes.size() != std::size_t(end - begin)) {
-    throw Error(path + ": invalid image size or channel range");
+      planes.size() != std::size_t(end - begin) || first_row < 0 || row_count < 0 ||
+      first_row + row_count > spec.height) {
+    throw Error(path + ": invalid image size or channel or row range");
   }
   const std::size_t width = std::size_t(spec.width);
   const std::size_t count = std::size_t(end - begin);
@@ -139,12 +140,6 @@ void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage,
       checked_multiply(width, std::size_t(spec.height), path, "the pixel data size");
   checked_multiply(checked_multiply(n, count, path, "the pixel data size"), sizeof(float), path,
                    "the pixel data size");
-  if (row_count < 0) row_count = spec.height - first_row;
-  if (first_row < 0 || first_row + row_count > spec.height) {
-    throw Error(path + ": rows " + std::to_string(first_row) + " to " +
-                std::to_string(first_row + row_count) + " are not within its " +
-                std::to_string(spec.height) + " rows");
-  }
   const int strip_height = std::max(1, std::min(strip_rows(width, count), row_count));
   std::vector<float> strip(width * count * std::size_t(strip_height));
   for (int first = 0; first < row_count; first += strip_height) {
@@ -227,8 +222,7 @@ void write_float_exr_strips(const std::string& path, int width, int height,
 }
 
 void write_float_exr(const Image& image, const std::string& path, const std::string& compression) {
-  check_exr_output(path, compression);
-  check_shape(image, path);
+  check_shape(image, path);  // the path and compression: write_float_exr_strips
   write_float_exr_strips(
       path, image.width, image.height, image.channels, compression,
       strip_rows(std::size_t(image.width), image.channels.size()),
@@ -257,7 +251,7 @@ Image load_image(const std::string& path) {
                                                "the pixel data size"));
   std::vector<detail::PlaneTarget> planes;
   for (std::size_t c = 0; c < image.channels.size(); ++c) planes.push_back({image.plane(c)});
-  detail::read_planes(*input, path, 0, 0, spec.nchannels, planes);
+  detail::read_planes(*input, path, 0, 0, spec.nchannels, planes, 0, spec.height);
   return image;
 }
 
