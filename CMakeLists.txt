@@ -93,6 +93,7 @@ add_library(phongcl_objects OBJECT
   host/shading/compare.cpp
   host/scenes/stress.cpp
   host/shading/culling.cpp
+  host/shading/tuning.cpp
   ${PHONGCL_EMBEDDED})
 set_target_properties(phongcl_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
@@ -103,7 +104,8 @@ target_include_directories(phongcl_objects
 set(PHONGCL_OPENCL_DEFINITIONS
   CL_HPP_ENABLE_EXCEPTIONS CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)
-target_compile_definitions(phongcl_objects PRIVATE ${PHONGCL_OPENCL_DEFINITIONS})
+target_compile_definitions(phongcl_objects PRIVATE ${PHONGCL_OPENCL_DEFINITIONS}
+  PHONGCL_VERSION="${PROJECT_VERSION}")
 target_compile_options(phongcl_objects PRIVATE ${PHONGCL_WARNINGS})
 set(PHONGCL_DEPENDENCIES OpenCL::OpenCL OpenCL::HeadersCpp OpenImageIO::OpenImageIO
   nlohmann_json::nlohmann_json Threads::Threads)

@@ -34,16 +34,37 @@ if(HALIDE_INCLUDE_DIR AND HALIDE_LIBRARY)
   target_include_directories(halide_phong_generator SYSTEM PRIVATE ${HALIDE_INCLUDE_DIR})
   target_link_libraries(halide_phong_generator PRIVATE ${HALIDE_LIBRARY} ${CMAKE_DL_LIBS})
   set(HALIDE_OUT ${CMAKE_CURRENT_BINARY_DIR}/halide)
-  set(HALIDE_PIPELINES halide_phong_pow halide_phong_fast_pow halide_phong_pow_materials
-                       halide_phong_fast_pow_materials)
-  set(HALIDE_OUTPUTS ${HALIDE_OUT}/halide_runtime.o)
+  # The peer's schedules (bench/halide_phong_generator.cpp): the benchmarks take the fastest
+  # on the CPU. Debian's autoschedulers where their plugins are installed.
+  set(HALIDE_SCHEDULES pairs vectors16)
+  set(HALIDE_SCHEDULE_NAMES pairs vectors16)
+  get_filename_component(HALIDE_LIBRARY_DIR ${HALIDE_LIBRARY} DIRECTORY)
+  foreach(autoscheduler mullapudi2016)
+    find_file(HALIDE_PLUGIN_${autoscheduler} libautoschedule_${autoscheduler}.so
+              PATHS ${HALIDE_LIBRARY_DIR}/halide14 ${HALIDE_LIBRARY_DIR} NO_DEFAULT_PATH)
+    if(HALIDE_PLUGIN_${autoscheduler})
+      list(APPEND HALIDE_SCHEDULES ${HALIDE_PLUGIN_${autoscheduler}})
+      list(APPEND HALIDE_SCHEDULE_NAMES ${autoscheduler})
+    endif()
+  endforeach()
+  set(HALIDE_PIPELINES)
+  foreach(schedule IN LISTS HALIDE_SCHEDULE_NAMES)
+    foreach(kind pow pow_materials fast_pow fast_pow_materials)
+      list(APPEND HALIDE_PIPELINES halide_phong_${kind}_${schedule})
+    endforeach()
+  endforeach()
+  set(HALIDE_OUTPUTS ${HALIDE_OUT}/halide_runtime.o ${HALIDE_OUT}/halide_schedules.h)
   foreach(pipeline IN LISTS HALIDE_PIPELINES)
     list(APPEND HALIDE_OUTPUTS ${HALIDE_OUT}/${pipeline}.a ${HALIDE_OUT}/${pipeline}.h)
   endforeach()
+  # PHONGCL_HALIDE_TARGET (e.g. x86-64-linux-avx2-fma) compiles the peer for another CPU
+  # than this one, to measure it where that CPU is at hand.
+  set(PHONGCL_HALIDE_TARGET "" CACHE STRING "Halide target of the peer (default: this CPU)")
   add_custom_command(
     OUTPUT ${HALIDE_OUTPUTS}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${HALIDE_OUT}
-    COMMAND halide_phong_generator ${HALIDE_OUT}
+    COMMAND ${CMAKE_COMMAND} -E env PHONGCL_HALIDE_TARGET=${PHONGCL_HALIDE_TARGET}
+            $<TARGET_FILE:halide_phong_generator> ${HALIDE_OUT} ${HALIDE_SCHEDULES}
     DEPENDS halide_phong_generator
     COMMENT "Compiling the Halide pipelines for this machine")
   add_custom_target(halide_pipelines DEPENDS ${HALIDE_OUTPUTS})

@@ -6,14 +6,25 @@
 #include <vector>
 
 #include "baselines.hpp"
-#include "halide_phong_fast_pow.h"
-#include "halide_phong_fast_pow_materials.h"
-#include "halide_phong_pow.h"
-#include "halide_phong_pow_materials.h"
+
+// kHalideSchedules: every schedule's four pipelines (bench/halide_phong_generator.cpp).
+#include "halide_schedules.h"
 
 namespace phongcl::bench {
 
-HalideShader::HalideShader(bool fast) : fast_(fast) {}
+std::vector<std::string> halide_schedules() {
+  std::vector<std::string> names;
+  for (const HalideSchedule& schedule : kHalideSchedules) names.push_back(schedule.name);
+  return names;
+}
+
+HalideShader::HalideShader(bool fast, int schedule) : fast_(fast), schedule_(schedule) {
+  if (schedule < 0 || std::size_t(schedule) >= std::size(kHalideSchedules)) {
+    throw Error("Halide baseline: no schedule " + std::to_string(schedule));
+  }
+}
+
+std::string HalideShader::schedule_name() const { return kHalideSchedules[schedule_].name; }
 
 Image HalideShader::shade(const GBuffer& gbuffer, const Scene& scene) {
   Image image;
@@ -57,15 +68,16 @@ void HalideShader::shade(const GBuffer& gbuffer, const Scene& scene, Image& imag
 
   // A G-buffer without a material plane is material 0 everywhere.
   int status;
+  const HalideSchedule& pipelines = kHalideSchedules[schedule_];
   if (scene.materials.size() > 1 && !gbuffer.material.empty()) {
     Buffer<int32_t> index(const_cast<int32_t*>(gbuffer.material.data()), w, h);
-    status = (fast_ ? halide_phong_fast_pow_materials : halide_phong_pow_materials)(
+    status = (fast_ ? pipelines.fast_pow_materials : pipelines.pow_materials)(
         px, py, pz, nx, ny, nz, index, light_buffer, material_buffer, o[0], o[1], o[2], b[0], b[1],
         b[2], ar, ag, ab, out);
   } else {
-    status = (fast_ ? halide_phong_fast_pow : halide_phong_pow)(
-        px, py, pz, nx, ny, nz, light_buffer, material_buffer, o[0], o[1], o[2], b[0], b[1], b[2],
-        ar, ag, ab, out);
+    status = (fast_ ? pipelines.fast_pow : pipelines.pow)(px, py, pz, nx, ny, nz, light_buffer,
+                                                          material_buffer, o[0], o[1], o[2], b[0],
+                                                          b[1], b[2], ar, ag, ab, out);
   }
   if (status != 0) {
     throw Error("Halide baseline: the pipeline failed with " + std::to_string(status));

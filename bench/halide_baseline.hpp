@@ -6,13 +6,21 @@
 #pragma once
 
 #include <phongcl/types.hpp>
+#include <string>
+#include <vector>
 
 namespace phongcl::bench {
 
+// The schedules the peer was compiled with (bench/halide_phong_generator.cpp), in order:
+// "pairs", "vectors16" and the autoschedulers that Debian's Halide has.
+std::vector<std::string> halide_schedules();
+
 class HalideShader {
  public:
-  // `fast`: Halide::fast_pow and fast_inverse_sqrt instead of pow and 1 / sqrt.
-  explicit HalideShader(bool fast);
+  // `fast`: Halide::fast_pow and fast_inverse_sqrt instead of pow and 1 / sqrt;
+  // `schedule`: an index into halide_schedules().
+  HalideShader(bool fast, int schedule);
+  std::string schedule_name() const;
 
   // One whole call: a new R, G, B image of the G-buffer's size. Point lights without range
   // and shininess > 0 only (what the benchmark inputs have).
@@ -22,6 +30,7 @@ class HalideShader {
 
  private:
   bool fast_;
+  int schedule_;
 };
 
 }  // namespace phongcl::bench

@@ -1,12 +1,17 @@
 // Build-time generator of the Halide peer (bench/halide_baseline.hpp): defines the Phong
-// model in Halide 14 and compiles it ahead of time for this machine (Target "host"), four
-// pipelines (pow or fast_pow, one material or several) and one Halide runtime, into
+// model in Halide 14 and compiles it ahead of time for this machine (Target "host", or
+// PHONGCL_HALIDE_TARGET), four pipelines (pow or fast_pow, one material or several) per
+// schedule, one Halide runtime and halide_schedules.h (the table of them all), into
 // OUTPUT_DIR. Ahead of time because Halide's JIT brings LLVM 14 into the process, whose
 // symbols collide with PoCL's LLVM 15: the benchmark process holds only the generated code.
+// The benchmarks try every schedule and hold phongcl against the fastest on the CPU.
 //
-//   halide_phong_generator OUTPUT_DIR
+//   halide_phong_generator OUTPUT_DIR SCHEDULE...
+//   SCHEDULE: pairs | vectors16 | an autoscheduler's plugin file (libautoschedule_NAME.so)
 #include <Halide.h>
 
+#include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -41,11 +46,12 @@ struct Pipeline {
   Func out{"out"};
   bool several_materials;
 
-  Pipeline(bool fast, bool several, const Halide::Target& target);
+  Pipeline(bool fast, bool several, const Halide::Target& target, const std::string& schedule);
   std::vector<Halide::Argument> arguments() const;
 };
 
-Pipeline::Pipeline(bool fast, bool several, const Halide::Target& target)
+Pipeline::Pipeline(bool fast, bool several, const Halide::Target& target,
+                   const std::string& schedule)
     : several_materials(several) {
   Var x("x"), y("y"), c("c"), xo("xo"), xi("xi");
   auto inverse_length = [fast](Expr squared) {
@@ -106,29 +112,69 @@ Pipeline::Pipeline(bool fast, bool several, const Halide::Target& target)
   out(x, y, c) = Halide::select(surface(x, y)[7] != 0, shaded,
                                 Halide::mux(c, {background_r, background_g, background_b}));
 
-  // The schedule a Halide user writes: rows in parallel, x in vectors of the native width,
-  // the three channels of a vector together, the per-pixel terms and the light sums
-  // computed where they are stored. Two vectors of pixels per step of the light loop, the
-  // fastest of the schedules tried (one vector per step, the per-pixel terms inlined or
-  // computed per row: 1.1 to 1.35x slower with pow; Debian's autoschedulers were slower
-  // still when they were measured on this machine).
-  const int width = target.natural_vector_size<float>();
-  Var pair("pair"), lane("lane");
-  out.bound(c, 0, 3)
-      .split(x, xo, xi, 2 * width)
-      .reorder(xi, c, xo, y)
-      .vectorize(xi, width)
-      .unroll(c)
-      .parallel(y);
-  surface.compute_at(out, xo).vectorize(x, width);
-  sums.compute_at(out, xo).vectorize(x, width);
-  sums.update()
-      .split(x, pair, lane, width)
-      .reorder(lane, pair, light.x)
-      .vectorize(lane)
-      .unroll(pair);
   // Planar output (x, y, channel), as Image stores it.
   out.output_buffer().dim(0).set_stride(1);
+  out.bound(c, 0, 3);
+  if (schedule == "pairs") {
+    // The schedule a Halide user writes: rows in parallel, x in vectors of the native
+    // width, the three channels of a vector together, the per-pixel terms and the light
+    // sums computed where they are stored, two vectors of pixels per step of the light
+    // loop (the fastest on the AVX-512 machine: one vector per step was 1.1 to 1.35x
+    // slower there).
+    const int width = target.natural_vector_size<float>();
+    Var pair("pair"), lane("lane");
+    out.split(x, xo, xi, 2 * width)
+        .reorder(xi, c, xo, y)
+        .vectorize(xi, width)
+        .unroll(c)
+        .parallel(y);
+    surface.compute_at(out, xo).vectorize(x, width);
+    sums.compute_at(out, xo).vectorize(x, width);
+    sums.update()
+        .split(x, pair, lane, width)
+        .reorder(lane, pair, light.x)
+        .vectorize(lane)
+        .unroll(pair);
+  } else if (schedule == "vectors16") {
+    // Plain vectors of 16 whatever the native width (two registers a step on AVX2), the
+    // light sums per vector: the faster one on an AVX2 EPYC.
+    out.split(x, xo, xi, 16).reorder(xi, c, xo, y).vectorize(xi, 16).unroll(c).parallel(y);
+    surface.compute_at(out, xo).vectorize(x, 16);
+    sums.compute_at(out, xo).vectorize(x, 16);
+    sums.update().vectorize(x, 16);
+  } else {
+    // An autoscheduler (a plugin of Debian's Halide), given the benchmark's sizes.
+    Halide::load_plugin(schedule);
+    for (ImageParam* plane : {&position_x, &position_y, &position_z, &normal_x, &normal_y,
+                              &normal_z, &material_index}) {
+      plane->set_estimates({{0, 512}, {0, 512}});
+    }
+    lights.set_estimates({{0, 6}, {0, 64}});
+    materials.set_estimates({{0, 10}, {0, 4}});
+    for (Param<float>* p :
+         {&observer_x, &observer_y, &observer_z, &background_r, &background_g, &background_b,
+          &ambient_intensity_r, &ambient_intensity_g, &ambient_intensity_b}) {
+      p->set_estimate(0.5f);
+    }
+    out.set_estimates({{0, 512}, {0, 512}, {0, 3}});
+  }
+}
+
+// "mullapudi2016" of ".../libautoschedule_mullapudi2016.so"; the schedule itself otherwise.
+std::string schedule_name(const std::string& schedule) {
+  const std::string prefix = "libautoschedule_";
+  const std::size_t at = schedule.rfind(prefix);
+  if (at == std::string::npos) return schedule;
+  const std::string rest = schedule.substr(at + prefix.size());
+  return rest.substr(0, rest.find('.'));
+}
+
+// Halide 14's autoscheduler names by plugin.
+std::string autoscheduler_of(const std::string& name) {
+  if (name == "mullapudi2016") return "Mullapudi2016";
+  if (name == "adams2019") return "Adams2019";
+  if (name == "li2018") return "Li2018";
+  return "";
 }
 
 std::vector<Halide::Argument> Pipeline::arguments() const {
@@ -146,19 +192,56 @@ std::vector<Halide::Argument> Pipeline::arguments() const {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::cerr << "usage: halide_phong_generator OUTPUT_DIR\n";
+  if (argc < 3) {
+    std::cerr << "usage: halide_phong_generator OUTPUT_DIR SCHEDULE...\n";
     return 2;
   }
   const std::string dir = argv[1];
-  const Halide::Target target = Halide::get_host_target().with_feature(Halide::Target::NoRuntime);
-  for (bool fast : {false, true}) {
-    for (bool several : {false, true}) {
-      const std::string name = std::string("halide_phong_") + (fast ? "fast_pow" : "pow") +
-                               (several ? "_materials" : "");
-      Pipeline pipeline(fast, several, target);
-      pipeline.out.compile_to_static_library(dir + "/" + name, pipeline.arguments(), name, target);
+  const char* chosen_target = std::getenv("PHONGCL_HALIDE_TARGET");
+  const Halide::Target target =
+      (chosen_target != nullptr && *chosen_target ? Halide::Target(chosen_target)
+                                                  : Halide::get_host_target())
+          .with_feature(Halide::Target::NoRuntime);
+  std::ofstream table(dir + "/halide_schedules.h");
+  std::string entries;
+  for (int a = 2; a < argc; ++a) {
+    const std::string schedule = argv[a];
+    const std::string name = schedule_name(schedule);
+    std::string functions[4];
+    int f = 0;
+    for (bool fast : {false, true}) {
+      for (bool several : {false, true}) {
+        const std::string function = std::string("halide_phong_") + (fast ? "fast_pow" : "pow") +
+                                     (several ? "_materials" : "") + "_" + name;
+        Pipeline pipeline(fast, several, target, schedule);
+        if (const std::string autoscheduler = autoscheduler_of(name); !autoscheduler.empty()) {
+          Halide::Pipeline(pipeline.out)
+              .auto_schedule(autoscheduler, target, Halide::MachineParams(2, 16 << 20, 40));
+        }
+        pipeline.out.compile_to_static_library(dir + "/" + function, pipeline.arguments(), function,
+                                               target);
+        table << "#include \"" << function << ".h\"\n";
+        functions[f++] = function;
+      }
     }
+    // pow, pow with materials, fast_pow, fast_pow with materials.
+    entries += "    {\"" + name + "\", " + functions[0] + ", " + functions[1] + ", " +
+               functions[2] + ", " + functions[3] + "},\n";
+  }
+  const std::string first = schedule_name(argv[2]);
+  table << "// Generated by halide_phong_generator: every schedule's four pipelines.\n"
+        << "struct HalideSchedule {\n  const char* name;\n"
+        << "  decltype(&halide_phong_pow_" << first << ") pow;\n"
+        << "  decltype(&halide_phong_pow_materials_" << first << ") pow_materials;\n"
+        << "  decltype(&halide_phong_fast_pow_" << first << ") fast_pow;\n"
+        << "  decltype(&halide_phong_fast_pow_materials_" << first << ") fast_pow_materials;\n"
+        << "};\n"
+        << "static const HalideSchedule kHalideSchedules[] = {\n"
+        << entries << "};\n";
+  table.close();
+  if (!table) {
+    std::cerr << "halide_phong_generator: cannot write " << dir << "/halide_schedules.h\n";
+    return 1;
   }
   Halide::compile_standalone_runtime(dir + "/halide_runtime.o",
                                      target.without_feature(Halide::Target::NoRuntime));

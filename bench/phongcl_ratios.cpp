@@ -51,6 +51,7 @@ struct Row {
   std::vector<double> whole;   // seconds of each round
   std::vector<double> kernel;  // phongcl only
   double max_rel_error = 0;
+  int schedule = 0;  // the Halide variants: which of halide_schedules()
 };
 
 // The Halide row a variant is held against: pow for precise (and the baselines), fast_pow
@@ -105,6 +106,11 @@ int main(int argc, char** argv) {
   }
 
   try {
+#ifdef PHONGCL_HAVE_HALIDE
+    const std::vector<std::string> halide_schedule_names = phongcl::bench::halide_schedules();
+#else
+    const std::vector<std::string> halide_schedule_names;
+#endif
     phongcl::bench::Runner runner;
     const phongcl::bench::FmaPeak peak = phongcl::bench::measure_fma_peak();
     std::vector<Row> rows;
@@ -112,19 +118,22 @@ int main(int argc, char** argv) {
     for (const Case& c : cases) {
       const phongcl::SceneAndGBuffer input =
           phongcl::bench::make_input(c.size, c.lights, c.shininess, c.materials);
-      std::vector<Variant> variants = {Variant::precise, Variant::fast};
-      if (c.with_openmp) variants.push_back(Variant::baseline_openmp_simd);
+      // Every Halide variant once per schedule: the peer is the fastest of them.
+      std::vector<std::pair<Variant, int>> variants = {{Variant::precise, 0}, {Variant::fast, 0}};
+      if (c.with_openmp) variants.push_back({Variant::baseline_openmp_simd, 0});
       for (Variant v : phongcl::bench::all_variants()) {
-        if (v == Variant::halide_pow || v == Variant::halide_fast_pow) variants.push_back(v);
+        if (v != Variant::halide_pow && v != Variant::halide_fast_pow) continue;
+        for (std::size_t s = 0; s < halide_schedule_names.size(); ++s)
+          variants.push_back({v, int(s)});
       }
       phongcl::Image reference;
       std::vector<phongcl::Image> scratch(variants.size());  // reused by whole_into
       runner.time(Variant::reference, input, 1, reference, /*warm_up=*/false);
       const std::size_t first = rows.size();
-      for (Variant v : variants) {
-        Row row{c.name, v, {}, {}, 0};
+      for (const auto& [v, schedule] : variants) {
+        Row row{c.name, v, {}, {}, 0, schedule};
         phongcl::Image output;
-        runner.time(v, input, 1, output, /*warm_up=*/false, c.timing);  // warm-up
+        runner.time(v, input, 1, output, /*warm_up=*/false, c.timing, schedule);  // warm-up
         row.max_rel_error = phongcl::compare_images(output, reference).max_relative;
         rows.push_back(row);
       }
@@ -132,7 +141,8 @@ int main(int argc, char** argv) {
         for (std::size_t r = first; r < rows.size(); ++r) {
           Row& row = rows[r];
           phongcl::Image& output = scratch[r - first];
-          row.whole.push_back(runner.time(row.variant, input, 1, output, false, c.timing).front());
+          row.whole.push_back(
+              runner.time(row.variant, input, 1, output, false, c.timing, row.schedule).front());
           if (phongcl::bench::is_phongcl(row.variant)) {
             phongcl::Image kernel_output;
             row.kernel.push_back(
@@ -143,14 +153,19 @@ int main(int argc, char** argv) {
       progress.step();
     }
 
-    std::printf("median of %d rounds, device %s, FMA peak %.1f GFLOP/s (kernels/fma_peak.cl)\n",
-                repeat, runner.device().name.c_str(), peak.gflops);
+    const phongcl::DeviceSettings settings = runner.settings();
+    std::printf(
+        "median of %d rounds, device %s (ISA class %s; %s), FMA peak %.1f GFLOP/s "
+        "(kernels/fma_peak.cl)\n",
+        repeat, runner.device().name.c_str(), phongcl::to_string(settings.isa).c_str(),
+        settings.source.c_str(), peak.gflops);
     std::printf(
         "whole: one whole call (phongcl: Context::shade); kernel: phongcl's kernel alone; "
         "x peer: Halide whole / this whole\n(pow for precise and the baseline, fast_pow "
-        "for fast); %% peak: nominal %.0f flops per pixel·light over the whole call\n",
+        "for fast; the fastest of the Halide schedules, named); %% peak: nominal %.0f flops per "
+        "pixel·light over the whole call\n",
         phongcl::bench::flops_per_pixel_light);
-    std::printf("%-14s %-21s %9s %19s %9s %7s %11s %6s  %s\n", "case", "variant", "whole s",
+    std::printf("%-14s %-30s %9s %19s %9s %7s %11s %6s  %s\n", "case", "variant", "whole s",
                 "(min - max)", "kernel s", "x peer", "max rel err", "% peak", "goal");
     nlohmann::json json_rows = nlohmann::json::array();
     for (const Row& row : rows) {
@@ -159,41 +174,55 @@ int main(int argc, char** argv) {
       const double whole = phongcl::bench::median(row.whole);
       const double kernel = row.kernel.empty() ? 0 : phongcl::bench::median(row.kernel);
       double peer = 0;
+      std::string peer_schedule;
       for (const Row& other : rows) {
-        if (other.case_name == row.case_name && other.variant == peer_of(row.variant)) {
-          peer = phongcl::bench::median(other.whole);
+        if (other.case_name != row.case_name || other.variant != peer_of(row.variant)) continue;
+        const double other_whole = phongcl::bench::median(other.whole);
+        if (peer == 0 || other_whole < peer) {
+          peer = other_whole;
+          peer_schedule = halide_schedule_names[std::size_t(other.schedule)];
         }
       }
       const double ratio = peer > 0 ? peer / whole : 0;
       const double pixel_lights = double(c.size) * c.size * c.lights;
       const double peak_share =
           pixel_lights * phongcl::bench::flops_per_pixel_light / whole * 1e-9 / peak.gflops;
-      const std::string name = phongcl::bench::to_string(row.variant);
+      const bool is_halide =
+          row.variant == Variant::halide_pow || row.variant == Variant::halide_fast_pow;
+      const std::string name = phongcl::bench::to_string(row.variant) +
+                               (is_halide ? "/" + halide_schedule_names[std::size_t(row.schedule)]
+                                : peer_schedule.empty() ? ""
+                                                        : " (vs " + peer_schedule + ")");
       const std::string row_goal = goal(c, row.variant, ratio, row.max_rel_error);
       const std::string kernel_text = row.kernel.empty() ? "-" : std::to_string(kernel);
       std::printf(
-          "%-14s %-21s %9.5f (%8.5f - %8.5f) %9s %7.2f %11.3g %6.1f  %s\n", row.case_name.c_str(),
+          "%-14s %-30s %9.5f (%8.5f - %8.5f) %9s %7.2f %11.3g %6.1f  %s\n", row.case_name.c_str(),
           name.c_str(), whole, *std::min_element(row.whole.begin(), row.whole.end()),
           *std::max_element(row.whole.begin(), row.whole.end()), kernel_text.substr(0, 8).c_str(),
           ratio, row.max_rel_error, 100 * peak_share, row_goal.c_str());
-      json_rows.push_back({{"case", row.case_name},
-                           {"width", c.size},
-                           {"height", c.size},
-                           {"lights", c.lights},
-                           {"shininess", c.shininess},
-                           {"materials", c.materials},
-                           {"variant", name},
-                           {"seconds_shade_median", whole},
-                           {"seconds_shade", row.whole},
-                           {"seconds_kernel_median", kernel},
-                           {"seconds_kernel", row.kernel},
-                           {"ratio_to_halide", ratio},
-                           {"max_rel_error", row.max_rel_error},
-                           {"nominal_peak_share", peak_share},
-                           {"issue_goal", row_goal}});
+      json_rows.push_back(
+          {{"case", row.case_name},
+           {"width", c.size},
+           {"height", c.size},
+           {"lights", c.lights},
+           {"shininess", c.shininess},
+           {"materials", c.materials},
+           {"variant", phongcl::bench::to_string(row.variant)},
+           {"schedule", is_halide ? halide_schedule_names[std::size_t(row.schedule)] : ""},
+           {"peer_schedule", peer_schedule},
+           {"seconds_shade_median", whole},
+           {"seconds_shade", row.whole},
+           {"seconds_kernel_median", kernel},
+           {"seconds_kernel", row.kernel},
+           {"ratio_to_halide", ratio},
+           {"max_rel_error", row.max_rel_error},
+           {"nominal_peak_share", peak_share},
+           {"issue_goal", row_goal}});
     }
     const nlohmann::json json = {{"repeat", repeat},
                                  {"device", runner.device().name},
+                                 {"isa_class", phongcl::to_string(settings.isa)},
+                                 {"kernel_settings", settings.source},
                                  {"fma_peak_gflops", peak.gflops},
                                  {"flops_per_pixel_light", phongcl::bench::flops_per_pixel_light},
                                  {"rows", json_rows}};

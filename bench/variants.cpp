@@ -99,13 +99,23 @@ SceneAndGBuffer make_input(int size, int lights, float shininess, int materials)
   return input;
 }
 
+Runner::Runner() {
+#ifdef PHONGCL_HAVE_HALIDE
+  for (std::size_t s = 0; s < halide_schedules().size(); ++s) {
+    halide_pow_.emplace_back(false, int(s));
+    halide_fast_pow_.emplace_back(true, int(s));
+  }
+#endif
+}
+
 std::vector<double> Runner::time(Variant variant, const SceneAndGBuffer& input, int repeat,
-                                 Image& output, bool warm_up, Timing timing) {
+                                 Image& output, bool warm_up, Timing timing, int halide_schedule) {
   const GBuffer& gbuffer = input.gbuffer;
   const Scene& scene = input.scene;
   if (variant == Variant::halide_pow || variant == Variant::halide_fast_pow) {
 #ifdef PHONGCL_HAVE_HALIDE
-    HalideShader& halide = variant == Variant::halide_pow ? halide_pow_ : halide_fast_pow_;
+    HalideShader& halide = (variant == Variant::halide_pow ? halide_pow_ : halide_fast_pow_)
+                               .at(std::size_t(halide_schedule));
     if (timing == Timing::whole_into) {
       return time_calls(repeat, warm_up, [&] { halide.shade(gbuffer, scene, output); });
     }

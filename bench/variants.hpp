@@ -52,16 +52,19 @@ enum class Timing { whole, whole_into, kernel };
 // Runs variants on inputs.
 class Runner {
  public:
-  Runner() = default;
+  Runner();
   // Seconds of each of `repeat` timed runs, after one untimed run if `warm_up`; `output`
-  // gets the last run's image.
+  // gets the last run's image. `halide_schedule`: which of halide_schedules() the Halide
+  // variants run.
   std::vector<double> time(Variant variant, const SceneAndGBuffer& input, int repeat, Image& output,
-                           bool warm_up = true, Timing timing = Timing::kernel);
+                           bool warm_up = true, Timing timing = Timing::kernel,
+                           int halide_schedule = 0);
   const DeviceInfo& device() const { return context_.device(); }
+  DeviceSettings settings() const { return context_.settings(); }
 
  private:
   Context context_;
-  HalideShader halide_pow_{false}, halide_fast_pow_{true};
+  std::vector<HalideShader> halide_pow_, halide_fast_pow_;  // one per schedule
 };
 
 using phongcl::median;  // phongcl/testing/measure.hpp

@@ -36,6 +36,12 @@
 #define LIGHT_BLOCK PHONGCL_LIGHT_BLOCK
 #endif
 
+// Every helper is inlined into the kernel. Left to itself, PoCL 3.1 on a CPU without
+// AVX-512 keeps helpers with float16 arguments out of line, and each call passes its
+// vectors through memory (the "changes the ABI" warnings): inlining them all made precise
+// 1.5x faster on an AVX2 EPYC, the same on AVX-512 (docs/benchmarks.md).
+#define HELPER static inline __attribute__((always_inline))
+
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
 
@@ -80,11 +86,11 @@ typedef struct {
 // only where the compiler is known to lower it natively (PoCL); elsewhere, Oclgrind
 // and other implementations among them, the standard builtins serve.
 #ifdef LANE_REDUCTIONS
-static inline bool any_lane(maskv m) { return __builtin_reduce_or(m) < 0; }
-static inline bool all_lanes(maskv m) { return __builtin_reduce_and(m) < 0; }
+HELPER bool any_lane(maskv m) { return __builtin_reduce_or(m) < 0; }
+HELPER bool all_lanes(maskv m) { return __builtin_reduce_and(m) < 0; }
 #else
-static inline bool any_lane(maskv m) { return any(m); }
-static inline bool all_lanes(maskv m) { return all(m); }
+HELPER bool any_lane(maskv m) { return any(m); }
+HELPER bool all_lanes(maskv m) { return all(m); }
 #endif
 
 #define LIGHT_STRIDE PHONGCL_LIGHT_STRIDE
@@ -92,20 +98,45 @@ static inline bool all_lanes(maskv m) { return all(m); }
 #define MATERIAL_STRIDE PHONGCL_MATERIAL_STRIDE
 
 
-// 1/sqrt(x). PoCL 3.1 lowers rsqrt (and native_rsqrt) to a square root and a division,
-// the two slowest instructions of the light loop; on AVX-512 the 14-bit hardware
-// estimate refined by one Newton step is within about 2 ulps of 1/sqrt(x), in fast and
-// precise mode alike (the reference keeps double's rsqrt).
-static inline realv inverse_sqrt(realv x) {
+// The hardware's estimates of 1/sqrt(x) and 1/x, where the kernel's vectors are whole
+// registers of them: AVX-512's 14-bit ones for 16 floats, AVX's 12-bit ones for 8 (a float16
+// is two of those). Elsewhere (and in the reference) there is none.
 #if defined(__AVX512F__) && !defined(REAL_DOUBLE) && WIDTH == 16
-  realv estimate = __builtin_ia32_rsqrt14ps512_mask(x, (realv)0, (ushort)0xffff);
+#define HARDWARE_ESTIMATES
+HELPER realv rsqrt_estimate(realv x) {
+  return __builtin_ia32_rsqrt14ps512_mask(x, (realv)0, (ushort)0xffff);
+}
+HELPER realv rcp_estimate(realv x) {
+  return __builtin_ia32_rcp14ps512_mask(x, (realv)0, (ushort)0xffff);
+}
+#elif defined(__AVX__) && !defined(REAL_DOUBLE) && WIDTH == 8
+#define HARDWARE_ESTIMATES
+HELPER realv rsqrt_estimate(realv x) { return __builtin_ia32_rsqrtps256(x); }
+HELPER realv rcp_estimate(realv x) { return __builtin_ia32_rcpps256(x); }
+#elif defined(__AVX__) && !defined(REAL_DOUBLE) && WIDTH == 16
+#define HARDWARE_ESTIMATES
+HELPER realv rsqrt_estimate(realv x) {
+  return (realv)(__builtin_ia32_rsqrtps256(x.lo), __builtin_ia32_rsqrtps256(x.hi));
+}
+HELPER realv rcp_estimate(realv x) {
+  return (realv)(__builtin_ia32_rcpps256(x.lo), __builtin_ia32_rcpps256(x.hi));
+}
+#endif
+
+// 1/sqrt(x). PoCL 3.1 lowers rsqrt (and native_rsqrt) to a square root and a division,
+// the two slowest instructions of the light loop; the hardware estimate refined by one
+// Newton step is within about 2 ulps of 1/sqrt(x) from AVX-512's estimate, about 4 from
+// AVX's, in fast and precise mode alike (the reference keeps double's rsqrt).
+HELPER realv inverse_sqrt(realv x) {
+#ifdef HARDWARE_ESTIMATES
+  realv estimate = rsqrt_estimate(x);
   return estimate * fma(-0.5f * x, estimate * estimate, 1.5f);
 #else
   return rsqrt(x);
 #endif
 }
 
-static inline realv dot3(vec3v a, vec3v b) {
+HELPER realv dot3(vec3v a, vec3v b) {
   return fma(a.x, b.x, fma(a.y, b.y, a.z * b.z));
 }
 
@@ -113,7 +144,7 @@ static inline realv dot3(vec3v a, vec3v b) {
 // Lanes where v == 0 get length 0 and a NaN direction; callers mask them. Each lane's
 // result depends on that lane alone (the rescaled path is selected per lane), so a
 // pixel shades the same whichever pixels share its vector.
-static inline vec3v normalize_with_length(vec3v v, realv* length) {
+HELPER vec3v normalize_with_length(vec3v v, realv* length) {
   realv squared = dot3(v, v);
   maskv safe = squared > SAFE_SQUARED_MIN & squared < SAFE_SQUARED_MAX;
   realv inverse = inverse_sqrt(squared);
@@ -146,7 +177,7 @@ static inline vec3v normalize_with_length(vec3v v, realv* length) {
 #endif
 
 // The G-buffer normal of a vector of pixels, (0, 0, 1) on background lanes.
-static inline vec3v raw_normal_of(size_t group, maskv geometry, __global const float* normal_x,
+HELPER vec3v raw_normal_of(size_t group, maskv geometry, __global const float* normal_x,
                                   __global const float* normal_y,
                                   __global const float* normal_z) {
   vec3v normal = {select((realv)0, LOAD_PLANE(normal_x, group), geometry),
@@ -156,7 +187,7 @@ static inline vec3v raw_normal_of(size_t group, maskv geometry, __global const f
 }
 
 // a + b = sum + *error exactly (Knuth's TwoSum).
-static inline realv two_sum(realv a, realv b, realv* error) {
+HELPER realv two_sum(realv a, realv b, realv* error) {
   realv sum = a + b;
   realv b_virtual = sum - a;
   *error = (a - (sum - b_virtual)) + (b - b_virtual);
@@ -170,7 +201,7 @@ typedef struct {
   realv inverse_length;
 } scaled_normal_t;
 
-static inline scaled_normal_t scaled_normal_of(vec3v raw_normal) {
+HELPER scaled_normal_t scaled_normal_of(vec3v raw_normal) {
   realv scale =
       ldexp((realv)1, -ilogb(fmax(fabs(raw_normal.x), fmax(fabs(raw_normal.y), fabs(raw_normal.z)))));
   scaled_normal_t scaled;
@@ -183,7 +214,7 @@ static inline scaled_normal_t scaled_normal_of(vec3v raw_normal) {
 // light, light - p, is formed exactly as hi + lo, and its dot with the scaled normal is
 // compensated (Ogita, Rump and Oishi's Dot2 with FMA). A directional light passes
 // -direction as `light` and 0 as p.
-static inline realv accurate_cos(scaled_normal_t scaled, real light_x, real light_y,
+HELPER realv accurate_cos(scaled_normal_t scaled, real light_x, real light_y,
                                  real light_z, vec3v p, realv distance) {
   const vec3v normal = scaled.normal;
   realv lo_x, lo_y, lo_z;
@@ -207,7 +238,7 @@ static inline realv accurate_cos(scaled_normal_t scaled, real light_x, real ligh
 
 // x = m 2^e with m in [0.75, 1.5), for x > 0 (a subnormal x gives e below -126). On
 // AVX-512, getmant and getexp give m and e in three instructions instead of eight.
-static inline realv split_mantissa(realv x, realv* e) {
+HELPER realv split_mantissa(realv x, realv* e) {
 #if defined(__AVX512F__) && WIDTH == 16
   // Interval [0.75, 1.5) (3), sign of the source (0): imm 0b0011.
   realv m = __builtin_ia32_getmantps512_mask(x, 3, (realv)0, (ushort)0xffff, 4);
@@ -231,7 +262,7 @@ static inline realv split_mantissa(realv x, realv* e) {
 // log2(x) for x in (0, 1]: x = m 2^e (split_mantissa) and log2(m) = t P(t), t = m - 1,
 // P a degree-6 fit with relative error below 1.2e-6. Subnormal x gives a value below
 // -126, which the lobe turns into 0 as it should.
-static inline realv fast_log2(realv x) {
+HELPER realv fast_log2(realv x) {
   realv e;
   realv m = split_mantissa(x, &e);
   realv t = m - 1;
@@ -245,7 +276,7 @@ static inline realv fast_log2(realv x) {
 // below 4e-6), 2^i from the exponent bits; 0 below 2^-125 (see specular_lobe). The
 // integer i comes from adding 1.5 * 2^23, which rounds to the nearest integer as rint
 // does, in one addition where PoCL's rint is a dozen instructions.
-static inline realv fast_exp2(realv y) {
+HELPER realv fast_exp2(realv y) {
   const real round_shift = 0x1.8p23f;
   realv clamped = fmax(y, -125.0f);
   realv shifted = clamped + round_shift;  // i in the low mantissa bits
@@ -285,20 +316,20 @@ typedef struct {
   realv hi, lo;
 } ffv;
 
-static inline ffv ff_quick(realv hi, realv lo) {
+HELPER ffv ff_quick(realv hi, realv lo) {
   realv sum = hi + lo;
   return (ffv){sum, lo - (sum - hi)};
 }
 
-static inline ffv ff_add(ffv a, ffv b) {
+HELPER ffv ff_add(ffv a, ffv b) {
   realv error;
   realv sum = two_sum(a.hi, b.hi, &error);
   return ff_quick(sum, error + (a.lo + b.lo));
 }
 
-static inline ffv ff_sub(ffv a, ffv b) { return ff_add(a, (ffv){-b.hi, -b.lo}); }
+HELPER ffv ff_sub(ffv a, ffv b) { return ff_add(a, (ffv){-b.hi, -b.lo}); }
 
-static inline ffv ff_mul(ffv a, ffv b) {
+HELPER ffv ff_mul(ffv a, ffv b) {
   realv product = a.hi * b.hi;
   realv error = fma(a.hi, b.hi, -product);
   return ff_quick(product, fma(a.hi, b.lo, fma(a.lo, b.hi, error)));
@@ -307,7 +338,7 @@ static inline ffv ff_mul(ffv a, ffv b) {
 // (x, y, z) / |(x, y, z)|, after an exact scaling by a power of two that brings the
 // largest component into [1, 2) (no overflow or underflow for any finite vector), with
 // 1/sqrt refined by one Newton step in float-float.
-static inline void ff_normalize(ffv* x, ffv* y, ffv* z) {
+HELPER void ff_normalize(ffv* x, ffv* y, ffv* z) {
   realv scale = ldexp((realv)1, -ilogb(fmax(fabs(x->hi), fmax(fabs(y->hi), fabs(z->hi)))));
   *x = (ffv){x->hi * scale, x->lo * scale};
   *y = (ffv){y->hi * scale, y->lo * scale};
@@ -334,7 +365,7 @@ static inline void ff_normalize(ffv* x, ffv* y, ffv* z) {
 // vectors' roundings leave s off by a few 1e-8, which alpha amplifies into more than the
 // precise bound where the lobe is most of a pixel (a material without ambient and
 // diffuse). Only lanes whose float lobe could be that far off come here.
-static inline realv lobe_s_exact(vec3v p, vec3v light_origin, vec3v raw_normal, real light_x,
+HELPER realv lobe_s_exact(vec3v p, vec3v light_origin, vec3v raw_normal, real light_x,
                                  real light_y, real light_z, float observer_x,
                                  float observer_y, float observer_z) {
   DOUBLEV px = TO_DOUBLEV(p.x), py = TO_DOUBLEV(p.y), pz = TO_DOUBLEV(p.z);
@@ -359,7 +390,7 @@ static inline realv lobe_s_exact(vec3v p, vec3v light_origin, vec3v raw_normal, 
 #elif defined(LOBE_RESCUE)
 // s = 1 - cos(theta_r) from the float inputs in float-float, where the device has no
 // double precision (see the double version above for why and where).
-static inline realv lobe_s_exact(vec3v p, vec3v light_origin, vec3v raw_normal, real light_x,
+HELPER realv lobe_s_exact(vec3v p, vec3v light_origin, vec3v raw_normal, real light_x,
                                  real light_y, real light_z, float observer_x,
                                  float observer_y, float observer_z) {
   ffv n[3] = {{raw_normal.x, 0}, {raw_normal.y, 0}, {raw_normal.z, 0}};
@@ -405,7 +436,7 @@ typedef struct {
   real scale;                   // 1 / max(1e-3, cos inner - cos outer)
 } cone_t;
 
-static inline cone_t cone_of(__global const float* shape) {
+HELPER cone_t cone_of(__global const float* shape) {
   // Scaled by the largest component first, so no finite axis overflows or underflows.
   real largest = fmax(fabs((real)shape[0]), fmax(fabs((real)shape[1]), fabs((real)shape[2])));
   real ax = shape[0] / largest, ay = shape[1] / largest, az = shape[2] / largest;
@@ -416,7 +447,7 @@ static inline cone_t cone_of(__global const float* shape) {
 }
 
 // t before clamping, from the unit vector l towards the light, in `real`.
-static inline realv cone_t_of(cone_t cone, vec3v l) {
+HELPER realv cone_t_of(cone_t cone, vec3v l) {
   vec3v sum = {(realv)cone.axis_x + l.x, (realv)cone.axis_y + l.y, (realv)cone.axis_z + l.z};
   realv one_minus_cd = (realv)0.5 * dot3(sum, sum);
   return (((realv)cone.outer_hi - one_minus_cd) + (realv)cone.outer_lo) * (realv)cone.scale;
@@ -426,7 +457,7 @@ static inline realv cone_t_of(cone_t cone, vec3v l) {
 // The same t from the float inputs in float-float: l = (light - p) / |light - p| and the
 // axis are normalized in float-float, so 1 - cd carries an absolute error near 2^-44
 // instead of float's few 1e-8, which the cone's scale (up to 1e3) would amplify.
-static inline realv cone_t_exact(__global const float* shape, real light_x, real light_y,
+HELPER realv cone_t_exact(__global const float* shape, real light_x, real light_y,
                                  real light_z, vec3v p) {
   ffv l[3], axis[3];
   const real light[3] = {light_x, light_y, light_z};
@@ -456,7 +487,7 @@ static inline realv cone_t_exact(__global const float* shape, real light_x, real
 #ifdef FAST
 // From cos = cos(theta_r) in (0, 1] itself: fast mode's error budget absorbs the
 // rounding of cos near 1 (see the light loop).
-static inline realv specular_lobe(realv cos_reflect, realv shininess) {
+HELPER realv specular_lobe(realv cos_reflect, realv shininess) {
 #ifdef INTEGER_SHININESS
   // Every material has this integer shininess: a multiplication chain (unrolled). The
   // caller passes only cos > 2^(-125 / n) (see lobe_cos_limit), so no product goes
@@ -476,14 +507,15 @@ static inline realv specular_lobe(realv cos_reflect, realv shininess) {
 }
 #else
 #ifdef REAL_DOUBLE
-static inline realv log_one_minus(realv s) { return log1p(-s); }
-static inline realv exp_nonpositive(realv x) { return exp(x); }
+HELPER realv log_one_minus(realv s) { return log1p(-s); }
+HELPER realv exp_nonpositive(realv x) { return exp(x); }
 #else
-// 1 / x for x in [1.75, 2.5]: on AVX-512 the 14-bit estimate and one Newton step (about
-// one ulp), which is all the caller needs, where a division takes several times longer.
-static inline realv reciprocal(realv x) {
-#if defined(__AVX512F__) && WIDTH == 16
-  realv estimate = __builtin_ia32_rcp14ps512_mask(x, (realv)0, (ushort)0xffff);
+// 1 / x for x in [1.75, 2.5]: the hardware estimate and one Newton step (about one ulp
+// from AVX-512's, two from AVX's), which is all the caller needs, where a division takes
+// several times longer.
+HELPER realv reciprocal(realv x) {
+#ifdef HARDWARE_ESTIMATES
+  realv estimate = rcp_estimate(x);
   return estimate * fma(-x, estimate, 2.0f);
 #else
   return (realv)1 / x;
@@ -495,7 +527,7 @@ static inline realv reciprocal(realv x) {
 // subtractions are exact), and log(u + c) = log(u) + c / u to far below an ulp. With
 // u = m 2^e (m in [0.75, 1.5)), log(m) = 2 atanh(f), f = (m - 1) / (m + 1) in
 // [-1/7, 1/5], whose odd series in f is cut after f^13 (truncation below 3e-10).
-static inline realv log_one_minus(realv s) {
+HELPER realv log_one_minus(realv s) {
   const real ln2_hi = 0x1.62e4p-1f, ln2_lo = 0x1.7f7d1cp-20f;  // ln 2 = hi + lo, hi e exact
   realv u = 1 - s;
   realv c = ((realv)1 - u) - s;
@@ -514,7 +546,7 @@ static inline realv log_one_minus(realv s) {
 // e^x for x in [-87, 0]: x = n ln 2 + r with |r| <= ln 2 / 2 (Cody and Waite), e^r by its
 // Taylor polynomial of degree 7 (truncation below 6e-9), 2^n from the exponent bits.
 // Adding 1.5 * 2^23 rounds x / ln 2 to the nearest integer in one addition.
-static inline realv exp_nonpositive(realv x) {
+HELPER realv exp_nonpositive(realv x) {
   const real ln2_hi = 0x1.62e4p-1f, ln2_lo = 0x1.7f7d1cp-20f;
   const real round_shift = 0x1.8p23f;
   realv shifted = fma(x, (realv)0x1.715476p+0f, (realv)round_shift);  // n in the low bits
@@ -530,7 +562,7 @@ static inline realv exp_nonpositive(realv x) {
 
 // From s = 1 - cos >= 0, s < 1: computing s = |k - v|^2 / 2 keeps cos^alpha accurate near
 // cos = 1 at high shininess, where 1 - cos rounded in float would be off by alpha ulps.
-static inline realv specular_lobe(realv s, realv shininess) {
+HELPER realv specular_lobe(realv s, realv shininess) {
   const real smallest_exponent = -86;  // e^-86 is about 4.5e-38
   realv exponent = shininess * log_one_minus(s);
   realv lobe = exp_nonpositive(fmax(exponent, smallest_exponent));
@@ -824,11 +856,13 @@ __kernel void shade(__global const float* restrict position_x,
 #ifdef LOBE_RESCUE
           // The float lobe's error is about alpha 3e-8 sqrt(s) / (1 - s) of itself; where
           // that times its share of the pixel (bounded by ks lobe I_m / (ka sum I)) could
-          // pass 1e-6, s is recomputed in double.
+          // pass 1e-6, s is recomputed in double. Compared squared: no square root of s
+          // in the light loop (both sides are >= 0).
           const real light_peak = fmax(light[3], fmax(light[4], light[5]));
+          realv error_scale = shininess * (realv)3e-8f * lobe * light_peak * specular_over_ambient;
+          realv error_budget = (realv)1e-6f * ((realv)1 - s);
           maskv needs_double =
-              in_lobe & (shininess * (realv)3e-8f * sqrt(s) * lobe * light_peak *
-                             specular_over_ambient > (realv)1e-6f * ((realv)1 - s));
+              in_lobe & (error_scale * error_scale * s > error_budget * error_budget);
           if (any_lane(needs_double)) {
             realv exact_s = lobe_s_exact(p, light_origin,
                                          raw_normal_of(group, geometry, normal_x, normal_y,

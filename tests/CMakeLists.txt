@@ -18,11 +18,12 @@ add_executable(phongcl_tests
   test_soak.cpp
   test_device_faults.cpp
   test_kernel_arguments.cpp
-  test_light_types.cpp)
+  test_light_types.cpp
+  test_tuning.cpp)
 target_compile_options(phongcl_tests PRIVATE ${PHONGCL_WARNINGS})
 target_link_libraries(phongcl_tests PRIVATE phongcl_internal GTest::gtest_main)
 target_compile_definitions(phongcl_tests PRIVATE
-  PHONGCL_TOOL_PATH="$<TARGET_FILE:phongcl_tool>")
+  PHONGCL_TOOL_PATH="$<TARGET_FILE:phongcl_tool>" PHONGCL_VERSION="${PROJECT_VERSION}")
 # The soak and device-fault tests reach private parts of the library (host/*.hpp, hence
 # phongcl_internal), and
 # preload a shim that hides cl_khr_fp64 (a device without double precision).

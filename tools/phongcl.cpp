@@ -190,6 +190,12 @@ void run_bench(phongcl::Context& context, const BenchInput& input, phongcl::Mode
                           {"mean_rel_error", error.mean_relative},
                           {"max_abs_error", error.max_absolute},
                           {"max_ulps", error.max_ulps}};
+    const phongcl::DeviceSettings settings = context.settings();
+    const phongcl::KernelSettings& used = settings.of(mode);
+    out["isa_class"] = phongcl::to_string(settings.isa);
+    out["kernel_settings"] = {{"pixels_per_work_item", used.pixels_per_work_item},
+                              {"work_group_size", used.work_group_size},
+                              {"source", settings.source}};
     std::cout << out.dump(2) << "\n";
   } else {
     std::printf("%s: %zu pixels x %zu lights, mode %s, %d runs on %s\n", input.name.c_str(),
@@ -242,6 +248,15 @@ bool print_stress(phongcl::Context& context, bool json) {
   return all_passed;
 }
 
+// "precise 16 pixels x 64, fast 16 pixels x 64": pixels per work-item x work-group size.
+std::string describe(const phongcl::DeviceSettings& settings) {
+  auto one = [](const phongcl::KernelSettings& k) {
+    return std::to_string(k.pixels_per_work_item) + " pixels x " +
+           std::to_string(k.work_group_size);
+  };
+  return "precise " + one(settings.precise) + ", fast " + one(settings.fast);
+}
+
 void print_info() {
   for (const phongcl::DeviceInfo& device : phongcl::list_devices()) {
     std::printf("device %d: %s\n  platform: %s\n  version: %s\n  type: %s, %u compute units, %s\n",
@@ -251,7 +266,30 @@ void print_info() {
     std::printf("  memory: %llu MiB, largest buffer %llu MiB\n",
                 static_cast<unsigned long long>(device.global_memory_bytes >> 20),
                 static_cast<unsigned long long>(device.max_allocation_bytes >> 20));
+    const phongcl::DeviceSettings settings = phongcl::settings_for(device);
+    std::printf("  kernel: ISA class %s; %s (%s)\n", phongcl::to_string(settings.isa).c_str(),
+                describe(settings).c_str(), settings.source.c_str());
   }
+}
+
+// Measures the kernel settings' candidates on the device and stores the choice
+// (docs/tuning.md); progress on stderr, the candidates' table on stdout.
+void run_tune(std::optional<int> device, int rounds) {
+  phongcl::TuneOptions options;
+  options.rounds = rounds;
+  options.progress = [](const std::string& what) {
+    std::fprintf(stderr, "tune: %s\n", what.c_str());
+  };
+  const phongcl::TuneResult result =
+      phongcl::tune_device(open_context(device).device().index, options);
+  std::printf("%-8s %10s %10s %12s\n", "mode", "pixels", "group", "median s");
+  for (const phongcl::TuneCandidate& c : result.candidates) {
+    std::printf("%-8s %10d %10d %12.6f%s\n", phongcl::to_string(c.mode),
+                c.settings.pixels_per_work_item, c.settings.work_group_size, c.seconds_median,
+                c.is_default ? "  (class default)" : "");
+  }
+  std::printf("chosen: %s, ISA class %s; stored in %s\n", describe(result.chosen).c_str(),
+              phongcl::to_string(result.chosen.isa).c_str(), phongcl::tuning_file().c_str());
 }
 
 }  // namespace
@@ -366,12 +404,18 @@ int main(int argc, char** argv) {
 
   CLI::App* info = app.add_subcommand("info", "list OpenCL platforms and devices");
 
+  CLI::App* tune = app.add_subcommand(
+      "tune", "measure the kernel settings on a device and keep the fastest (docs/tuning.md)");
+  int tune_rounds = 7;
+  tune->add_option("--rounds", tune_rounds, "interleaved rounds of every candidate")
+      ->check(CLI::Range(1, 100));
+
   CLI::App* stress = app.add_subcommand(
       "stress", "error table of every mode on adversarial inputs (exit 3 if a bound fails)");
   stress->add_flag("--json", json, "print one JSON array");
 
   // --device may come before the subcommand or after it.
-  for (CLI::App* command : {demo, render, bench, stress}) {
+  for (CLI::App* command : {demo, render, bench, stress, tune}) {
     command->add_option("--device", device, device_help);
   }
 
@@ -409,6 +453,10 @@ int main(int argc, char** argv) {
   try {
     if (info->parsed()) {
       print_info();
+      return 0;
+    }
+    if (tune->parsed()) {
+      run_tune(device, tune_rounds);
       return 0;
     }
     if (stress->parsed()) {

@@ -38,13 +38,14 @@ DeviceInfo describe_device(const cl::Device& device, int index) {
     info.platform = cl::Platform(device.getInfo<CL_DEVICE_PLATFORM>()).getInfo<CL_PLATFORM_NAME>();
     info.name = device.getInfo<CL_DEVICE_NAME>();
     info.version = device.getInfo<CL_DEVICE_VERSION>();
+    info.driver_version = device.getInfo<CL_DRIVER_VERSION>();
     info.is_cpu = (device.getInfo<CL_DEVICE_TYPE>() & CL_DEVICE_TYPE_CPU) != 0;
     info.has_fp64 = device.getInfo<CL_DEVICE_EXTENSIONS>().find("cl_khr_fp64") != std::string::npos;
     info.compute_units = device.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>();
     info.global_memory_bytes = device.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
     info.max_allocation_bytes = device.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
     // getInfo strings may carry the terminating NUL.
-    for (std::string* text : {&info.platform, &info.name, &info.version}) {
+    for (std::string* text : {&info.platform, &info.name, &info.version, &info.driver_version}) {
       while (!text->empty() && text->back() == '\0') text->pop_back();
     }
     return info;

@@ -4,8 +4,10 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <phongcl/context.hpp>
+#include <phongcl/tuning.hpp>
 
 #include "band_stats.hpp"
 #include "culling.hpp"
@@ -26,11 +28,6 @@ namespace {
 constexpr std::size_t kLightStride = PHONGCL_LIGHT_STRIDE;
 constexpr std::size_t kShapeStride = PHONGCL_SHAPE_STRIDE;
 constexpr std::size_t kMaterialStride = PHONGCL_MATERIAL_STRIDE;
-// Work-items (vectors of pixels) per work-group. Left to itself, PoCL 3.1 makes groups of
-// 4096 work-items: four for a 512 x 512 image, shared out unevenly between the CPU's
-// threads (sky costs nothing, the spheres' tiles much more). 64 gives 256 groups there
-// and was 20 to 25 % faster in fast and precise mode, with the same output.
-constexpr std::size_t kWorkGroupSize = 64;
 
 const std::vector<std::string>& output_channels(bool aov) {
   static const std::vector<std::string> color{"R", "G", "B"};
@@ -40,12 +37,19 @@ const std::vector<std::string>& output_channels(bool aov) {
   return aov ? with_aov : color;
 }
 
-// Pixels per work-item: one AVX-512 register of float (or of double for reference).
-int pixels_per_work_item(Mode mode) { return mode == Mode::reference ? 8 : 16; }
+// What a mode's kernel is built and launched with on a device (phongcl/tuning.hpp): the
+// device's settings for precise and fast; reference keeps 8 doubles a work-item (one
+// AVX-512 register) and precise's work-group size. Work-groups matter: left to itself,
+// PoCL 3.1 makes groups of 4096 work-items, four for a 512 x 512 image shared out unevenly
+// between the CPU's threads; 64 was 20 to 25 % faster on the AVX-512 machine.
+KernelSettings settings_of(const DeviceSettings& device, Mode mode) {
+  if (mode != Mode::reference) return device.of(mode);
+  return {8, device.precise.work_group_size};
+}
 
 // Pixels per row on the device: the width padded to whole work-items.
-std::size_t padded_row_pixels(int width, Mode mode) {
-  const std::size_t vector = std::size_t(pixels_per_work_item(mode));
+std::size_t padded_row_pixels(int width, const KernelSettings& settings) {
+  const std::size_t vector = std::size_t(settings.pixels_per_work_item);
   return (std::size_t(width) + vector - 1) / vector * vector;
 }
 
@@ -85,10 +89,11 @@ bool any_pass_of_kind(const Scene& scene, int kind) {
 }
 
 KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene,
-                              const std::vector<Light>& lights, const DeviceInfo& device) {
+                              const std::vector<Light>& lights, const DeviceInfo& device,
+                              const KernelSettings& settings) {
   KernelConfig config;
   std::string& options = config.build_options;
-  options = "-cl-std=CL1.2 -DWIDTH=" + std::to_string(pixels_per_work_item(mode));
+  options = "-cl-std=CL1.2 -DWIDTH=" + std::to_string(settings.pixels_per_work_item);
   if (device_has_fast_lane_reductions(device)) options += " -DLANE_REDUCTIONS";
   if (mode == Mode::precise && device.has_fp64) options += " -DRESCUE_IN_DOUBLE";
   if (mode == Mode::reference) options += " -DREAL_DOUBLE";
@@ -258,6 +263,10 @@ struct Context::Impl {
   cl::Device device;
   cl::Context context;
   DeviceInfo info;
+  // What each mode runs with (phongcl/tuning.hpp); read by every shade, replaced by
+  // use_settings, both under settings_mutex.
+  DeviceSettings settings;
+  mutable std::mutex settings_mutex;
   std::optional<QueuePool> queues;  // a queue per concurrent shade: threads may share a Context
 
   // Device buffers of one shade, padded to whole vectors.
@@ -273,6 +282,7 @@ struct Context::Impl {
     cl::Buffer tile_light_offsets, tile_lights;
     TileLights tiles;
     bool light_count_aov = false;  // add a "lightcount" plane on the host
+    KernelSettings settings;       // the mode's, taken when the shade starts
     std::size_t work_group_size = 1;
     bool zero_copy = false;  // the buffers are the caller's G-buffer and `image`
     Image image;             // the output, allocated before the kernel runs
@@ -298,6 +308,10 @@ struct Context::Impl {
   // device: one larger than CL_DEVICE_MAX_MEM_ALLOC_SIZE, or all of them together larger
   // than its global memory.
   void check_device_memory(const Job& job, const GBuffer& gbuffer, const PackedScene& packed) const;
+  KernelSettings settings_for_mode(Mode mode) const {
+    std::lock_guard<std::mutex> lock(settings_mutex);
+    return settings_of(settings, mode);
+  }
   Job lay_out(const GBuffer& gbuffer, const ShadeOptions& options) const;
   void build(Job& job, const KernelConfig& config, ShadeStats* stats) const;
   void upload(const cl::CommandQueue& queue, Job& job, const GBuffer& gbuffer,
@@ -344,7 +358,8 @@ void Context::Impl::validate(const GBuffer& gbuffer, const Scene& scene, Mode mo
 
 int Context::Impl::rows_per_band(const GBuffer& gbuffer, const ShadeOptions& options) const {
   if (gbuffer.height <= 16 || !gbuffer.planes_match_size()) return gbuffer.height;
-  const std::uint64_t row_bytes = padded_row_pixels(gbuffer.width, options.mode) * sizeof(float);
+  const std::uint64_t row_bytes =
+      padded_row_pixels(gbuffer.width, settings_for_mode(options.mode)) * sizeof(float);
   const std::uint64_t channels = output_channels(options.aov).size();
   const std::uint64_t planes_in = 7 + 3 * gbuffer.colour_passes.size();
   std::uint64_t rows = std::uint64_t(gbuffer.height);
@@ -419,9 +434,10 @@ void Context::Impl::check_device_memory(const Job& job, const GBuffer& gbuffer,
 Context::Impl::Job Context::Impl::lay_out(const GBuffer& gbuffer,
                                           const ShadeOptions& options) const {
   Job job;
-  job.vector_width = std::size_t(pixels_per_work_item(options.mode));
+  job.settings = settings_for_mode(options.mode);
+  job.vector_width = std::size_t(job.settings.pixels_per_work_item);
   job.pixel_count = gbuffer.pixel_count();
-  job.row_stride = padded_row_pixels(gbuffer.width, options.mode);
+  job.row_stride = padded_row_pixels(gbuffer.width, job.settings);
   job.padded_count = job.row_stride * std::size_t(gbuffer.height);
   job.channel_count = output_channels(options.aov).size();
   job.light_count_aov = options.light_count_aov;
@@ -439,8 +455,8 @@ void Context::Impl::build(Job& job, const KernelConfig& config, ShadeStats* stat
         std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
   }
   job.kernel = cl::Kernel(program, "shade");
-  job.work_group_size =
-      std::min(kWorkGroupSize, job.kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device));
+  job.work_group_size = std::min(std::size_t(job.settings.work_group_size),
+                                 job.kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device));
 }
 
 // The G-buffer's planes (copied, or used in place where zero_copy), the tile lists and the
@@ -593,8 +609,10 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
   try {
     // The program first: if its build fails, no upload from the caller's memory is left
     // in flight behind the exception.
-    build(job, configure_kernel(options.mode, options.aov, scene, packed.kept_lights, info),
-          options.stats);
+    build(
+        job,
+        configure_kernel(options.mode, options.aov, scene, packed.kept_lights, info, job.settings),
+        options.stats);
     job.image = output_image(gbuffer, options.aov, job.light_count_aov ? &job.tiles : nullptr,
                              std::move(reuse));
     upload(queue, job, gbuffer, packed, options.mode);
@@ -614,7 +632,7 @@ cl::Event Context::Impl::enqueue(const cl::CommandQueue& queue, const Job& job) 
   cl::Event done;
   if (job.pixel_count == 0) return done;
   try {
-    // Work-groups of a fixed size (see kWorkGroupSize), the global size rounded up to whole
+    // Work-groups of the device's size (see settings_of), the global size rounded up to whole
     // groups; the kernel idles the extra work-items.
     const std::size_t work_items = job.padded_count / job.vector_width;
     const std::size_t group = job.work_group_size;
@@ -666,6 +684,7 @@ Context::Context(int device_index) : impl_(std::make_unique<Impl>()) {
   }
   impl_->device = devices[std::size_t(device_index)];
   impl_->info = describe_device(impl_->device, device_index);
+  impl_->settings = settings_for(impl_->info);
   impl_->context = shared_context(impl_->device);
   impl_->queues.emplace(impl_->context, impl_->device);
 }
@@ -675,6 +694,16 @@ Context::Context(Context&&) noexcept = default;
 Context& Context::operator=(Context&&) noexcept = default;
 
 const DeviceInfo& Context::device() const { return impl_->info; }
+
+DeviceSettings Context::settings() const {
+  std::lock_guard<std::mutex> lock(impl_->settings_mutex);
+  return impl_->settings;
+}
+
+void Context::use_settings(const DeviceSettings& settings) {
+  std::lock_guard<std::mutex> lock(impl_->settings_mutex);
+  impl_->settings = settings;
+}
 
 Image Context::shade(const GBuffer& gbuffer, const Scene& scene, Mode mode) {
   ShadeOptions options;

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <memory>
 #include <phongcl/export.hpp>
+#include <phongcl/tuning.hpp>
 #include <phongcl/types.hpp>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@ struct DeviceInfo {
   std::string platform;
   std::string name;
   std::string version;
+  std::string driver_version;  // CL_DRIVER_VERSION: tuned settings are kept per driver
   bool is_cpu = false;
   bool has_fp64 = false;
   unsigned compute_units = 0;
@@ -40,6 +42,11 @@ class PHONGCL_API Context {
   Context& operator=(const Context&) = delete;
 
   const DeviceInfo& device() const;
+  // The kernel settings this context's shades use (phongcl/tuning.hpp): settings_for(device())
+  // when it was made. use_settings replaces them for the shades that start after it (the
+  // tuner's way to measure candidates); a shade in flight keeps the ones it started with.
+  DeviceSettings settings() const;
+  void use_settings(const DeviceSettings& settings);
 
   Image shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {});
   Image shade(const GBuffer& gbuffer, const Scene& scene, Mode mode);

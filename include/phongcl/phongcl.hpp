@@ -16,3 +16,4 @@
 #include <phongcl/scenes.hpp>
 #include <phongcl/sequence.hpp>
 #include <phongcl/types.hpp>
+#include <phongcl/tuning.hpp>
