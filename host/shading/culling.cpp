@@ -502,6 +502,12 @@ TileLights tile_grid(const GBuffer& gbuffer, int shift) {
 // the cost of the whole pass. The estimate only decides; the culling itself stays exact.
 bool back_face_culling_pays(const GBuffer& gbuffer, const std::vector<Light>& lights,
                             const std::vector<Material>& materials, int tile_shift) {
+  const double pass_cost = double(gbuffer.pixel_count()) * kBoundsPerPixel +
+                           double(tile_grid(gbuffer, tile_shift).tile_count()) *
+                               double(lights.size()) * kTestPerTileLight;
+  // Where culling every pair could not pay (small frames, few lights), the estimate, which
+  // costs a fifth of a small frame's shade, is not worth making either.
+  if (double(gbuffer.pixel_count()) * double(lights.size()) * kUnlitPair <= pass_cost) return false;
   const std::vector<TileBounds> blocks =
       tile_bounds(gbuffer, tile_grid(gbuffer, 7), materials, kEstimateRowStep);
   double culled_pairs = 0;
@@ -511,9 +517,7 @@ bool back_face_culling_pays(const GBuffer& gbuffer, const std::vector<Light>& li
     }
   }
   culled_pairs *= kEstimateRowStep;
-  return culled_pairs * kUnlitPair > double(gbuffer.pixel_count()) * kBoundsPerPixel +
-                                         double(tile_grid(gbuffer, tile_shift).tile_count()) *
-                                             double(lights.size()) * kTestPerTileLight;
+  return culled_pairs * kUnlitPair > pass_cost;
 }
 
 // The whole image as one tile holding every light: tile_shift 30 puts every pixel of the
