@@ -18,7 +18,9 @@ add_executable(phongcl_tests
   test_soak.cpp
   test_device_faults.cpp
   test_kernel_arguments.cpp
-  test_light_types.cpp)
+  test_light_types.cpp
+  test_renderer_files.cpp
+  test_host_paths.cpp)
 target_compile_options(phongcl_tests PRIVATE ${PHONGCL_WARNINGS})
 target_link_libraries(phongcl_tests PRIVATE phongcl_internal GTest::gtest_main)
 target_compile_definitions(phongcl_tests PRIVATE
