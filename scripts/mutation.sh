@@ -7,6 +7,9 @@
 #   scripts/mutation.sh NAME ...     # only these
 #   scripts/mutation.sh --check      # only that every original text is in its file (seconds;
 #                                    # ctest mutation.list_matches_the_sources runs it)
+#   PHONGCL_MUTATION_FILTER='*' scripts/mutation.sh NAME ...
+#                                    # these against one gtest filter instead of their own
+#                                    # ('*': the whole test binary)
 #
 # It works on a copy of the working tree's tracked files in build-mutation/ (the tree itself
 # is never changed), builds there once, then for each mutation: applies it (the original
@@ -50,6 +53,34 @@ mutations=(
   "error measure with a floor of 1e-3 instead of 1e-6|host/shading/compare.cpp|const double floor = 1e-6 * largest;|const double floor = 1e-3 * largest;|"
   "banded EXR output repeats its second band|host/shading/shade_to_exr.cpp|const int following = first_row + band_rows;|const int following = band_rows;|ShadeToExr.*"
   "a band of a G-buffer file read from the top|host/io/image_io.cpp|const int y = spec.y + first_row + first;|const int y = spec.y + first;|IoTest.*"
+  # The host beyond the model (docs/hardening.md, mutation testing): G-buffer files as
+  # renderers write them, the scene reader's nesting, tolerance skips, sequences, bands and
+  # the tool. Each filter is the tests that catch it.
+  "G-buffer channels read in the file's own format (half as float bits)|host/io/image_io.cpp|if (!input.read_scanlines(subimage, 0, y, y + rows, 0, begin, end, OIIO::TypeDesc::FLOAT,|if (!input.read_scanlines(subimage, 0, y, y + rows, 0, begin, end, spec.format,|RendererFiles.HalfChannels*"
+  "data window read from row 0 of the file|host/io/image_io.cpp|const int y = spec.y + first_row + first;|const int y = first_row + first;|RendererFiles.ADataWindow*"
+  "G-buffer width from the display window|host/io/gbuffer_io.cpp|gbuffer.width = main_spec.width;|gbuffer.width = main_spec.full_width;|RendererFiles.ADataWindow*"
+  "G-buffer rows from the display window|host/io/gbuffer_io.cpp|row_count = detail::rows_within(path, first_row, row_count, main_spec.height);|row_count = detail::rows_within(path, first_row, row_count, main_spec.full_height);|RendererFiles.ADataWindow*"
+  "gbuffer_size from the display window|host/io/gbuffer_io.cpp|return {spec.width, spec.height};|return {spec.full_width, spec.full_height};|RendererFiles.ADataWindow*:RendererFiles.ABorderRender*"
+  "header check's width without the data window's x origin|host/io/exr_check.cpp|const std::int64_t width = std::int64_t(part.data_window[2]) - part.data_window[0] + 1;|const std::int64_t width = std::int64_t(part.data_window[2]) + 1;|RendererFiles.ADataWindow*"
+  "multilayer and pass names matched in their own case|host/io/gbuffer_io.cpp|base_lower == lower(short_name) \|\| lower(last_component(base)) == lower(long_name);|base_lower == lower(short_name) \|\| last_component(base) == long_name;|RendererFiles.LayerAndPassNames*"
+  "a triple's channels grouped by their base's case|host/io/gbuffer_io.cpp|return t.subimage == s && lower(t.base) == base_lower;|return t.subimage == s && t.base == base;|RendererFiles.LayerAndPassNames*"
+  "colour-pass channels written in lower case|host/io/gbuffer_io.cpp|for (const char* channel : {\".R\", \".G\", \".B\"}) image.channels.push_back(pass + channel);|for (const char* channel : {\".r\", \".g\", \".b\"}) image.channels.push_back(pass + channel);|RendererFiles.WrittenFiles*"
+  "a key given twice looked for at the top level only|host/io/scene_io.cpp|if (event == json::parse_event_t::key && !open_objects.back().insert(parsed).second &&|if (event == json::parse_event_t::key && open_objects.size() == 1 && !open_objects.back().insert(parsed).second &&|SceneKeys.*"
+  "a closed object's keys kept as the open one's|host/io/scene_io.cpp|if (event == json::parse_event_t::object_end) open_objects.pop_back();||SceneKeys.*"
+  "colour passes leave the tolerance skips on|host/shading/context.cpp|job.factors.any() ? 0.0 : options.tolerance, options.culling,|options.tolerance, options.culling,|ToleranceSkips.ColourPasses*"
+  "tolerance bound's range window (d/R)^2 instead of (d/R)^4|host/shading/culling.cpp|const double w = std::clamp(1 - q * q * q * q, 0.0, 1.0);|const double w = std::clamp(1 - q * q, 0.0, 1.0);|ToleranceSkips.RangedLights*"
+  "tolerance floor from the tile's largest ambient coefficient|host/shading/culling.cpp|b.ambient_low[c] = first ? ambient : std::min(b.ambient_low[c], ambient);|b.ambient_low[c] = first ? ambient : std::max(b.ambient_low[c], ambient);|ToleranceSkips.RangedLights*"
+  "tolerance bound without the specular coefficient|host/shading/culling.cpp|const double ambient = m.ambient[c], direct = double(m.diffuse[c]) + m.specular[c];|const double ambient = m.ambient[c], direct = double(m.diffuse[c]);|ToleranceSkips.RangedLights*"
+  "skipped contributions not summed|host/shading/culling.cpp|for (int c = 0; c < 3; ++c) skipped[c] += contribution[k][c];|for (int c = 0; c < 3; ++c) skipped[c] = contribution[k][c];|ToleranceSkips.RangedLights*"
+  "a shared G-buffer not read again for a later frame's pass|host/shading/sequence.cpp|return gbuffer_->colour_passes.count(pass) == 0;|return gbuffer_->colour_passes.count(pass) != 0;|SequenceFrames.OneGBuffer*"
+  "a sequence's G-buffers read without its limits|host/shading/sequence.cpp|std::make_shared<const GBuffer>(load_gbuffer(gbuffer_path, sequence_.limits, passes));|std::make_shared<const GBuffer>(load_gbuffer(gbuffer_path, {}, passes));|SequenceFrames.TheLimits*:ToolFrames.TheLimits*"
+  "frame statistics written to the caller's, not per frame|host/shading/sequence.cpp|if (shade.stats != nullptr) shade.stats = &frame_stats;|if (shade.stats == nullptr) shade.stats = &frame_stats;|SequenceFrames.EachFrame*:ToolFrames.EveryFrame*"
+  "bands' evaluated pairs not summed|host/shading/band_stats.hpp|total.pairs_evaluated += band.pairs_evaluated;|total.pairs_evaluated = band.pairs_evaluated;|BandStats.*"
+  "a device group's statistics not reset per shade|host/shading/device_group.cpp|if (options.stats != nullptr) *options.stats = ShadeStats{};||BandStats.ADeviceGroup*"
+  "banded output from a file reads no colour passes|host/shading/shade_to_exr.cpp|const std::vector<std::string> passes = colour_passes_used(scene);|const std::vector<std::string> passes;|RendererFiles.ABorderRender*"
+  "tool: output checked against the inputs of the first frame only|tools/phongcl.cpp|for (int frame = sequence.first_frame; frame <= sequence.last_frame; ++frame) {|for (int frame = sequence.first_frame; frame <= sequence.first_frame; ++frame) {|ToolFrames.AnOutput*"
+  "tool: frames read without the limit options|tools/phongcl.cpp|sequence.limits = limits;|sequence.limits = phongcl::Limits{};|ToolFrames.TheLimits*"
+  "tool: render without its --tolerance|tools/phongcl.cpp|options.tolerance = tolerance;|options.tolerance = 0;|ToolFrames.EveryFrame*"
 )
 
 # Splits one entry into name, file, original, mutated, filter ("\|" is a literal bar).
@@ -122,7 +153,7 @@ report=()
 for entry in "${mutations[@]}"; do
   parse_entry "$entry"
   want "$name" || continue
-  filter=${filter:-$model_tests}
+  filter=${PHONGCL_MUTATION_FILTER:-${filter:-$model_tests}}
   ran=$((ran + 1))
   target=$tree/$file
   cp "$target" "$work/original"
