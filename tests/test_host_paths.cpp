@@ -217,6 +217,17 @@ class SequenceFrames : public ::testing::Test {
     }
   }
 
+  // Frames 1 to `last` of the files write_frames wrote, to out/o_%04d.exr.
+  SequenceOptions numbered_frames(int last) const {
+    SequenceOptions sequence;
+    sequence.gbuffer_pattern = path("in/g_%04d.exr");
+    sequence.scene_pattern = path("in/s_%04d.json");
+    sequence.out_pattern = path("out/o_%04d.exr");
+    sequence.first_frame = 1;
+    sequence.last_frame = last;
+    return sequence;
+  }
+
   fs::path dir_;
 };
 
@@ -259,12 +270,7 @@ TEST_F(SequenceFrames, OneGBufferWhoseLaterFramesNameColourPassesTheEarlierOnesD
 
 TEST_F(SequenceFrames, EachFrameReportsItsOwnStatistics) {
   write_frames(3);
-  SequenceOptions sequence;
-  sequence.gbuffer_pattern = path("in/g_%04d.exr");
-  sequence.scene_pattern = path("in/s_%04d.json");
-  sequence.out_pattern = path("out/o_%04d.exr");
-  sequence.first_frame = 1;
-  sequence.last_frame = 3;
+  SequenceOptions sequence = numbered_frames(3);
   ShadeStats last;
   sequence.shade.stats = &last;
   std::vector<ShadeStats> reported(4);
@@ -291,12 +297,7 @@ TEST_F(SequenceFrames, EachFrameReportsItsOwnStatistics) {
 
 TEST_F(SequenceFrames, TheLimitsHoldForEveryFramesFiles) {
   write_frames(2);
-  SequenceOptions sequence;
-  sequence.gbuffer_pattern = path("in/g_%04d.exr");
-  sequence.scene_pattern = path("in/s_%04d.json");
-  sequence.out_pattern = path("out/o_%04d.exr");
-  sequence.first_frame = 1;
-  sequence.last_frame = 2;
+  SequenceOptions sequence = numbered_frames(2);
   Limits pixels, lights;
   pixels.max_pixels = 80 * 45 - 1;
   lights.max_lights = 11;
