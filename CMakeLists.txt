@@ -45,6 +45,7 @@ target_include_directories(OpenImageIO::OpenImageIO INTERFACE ${OpenImageIO_INCL
 target_link_libraries(OpenImageIO::OpenImageIO
   INTERFACE ${OpenImageIO_LIBRARY} ${OpenImageIO_Util_LIBRARY} Imath::Imath)
 find_package(nlohmann_json 3 CONFIG REQUIRED)           # nlohmann-json3-dev
+find_package(simdjson CONFIG REQUIRED)                  # libsimdjson-dev: reading scenes
 find_package(CLI11 CONFIG REQUIRED)                     # libcli11-dev
 find_package(Threads REQUIRED)
 
@@ -106,7 +107,7 @@ set(PHONGCL_OPENCL_DEFINITIONS
 target_compile_definitions(phongcl_objects PRIVATE ${PHONGCL_OPENCL_DEFINITIONS})
 target_compile_options(phongcl_objects PRIVATE ${PHONGCL_WARNINGS})
 set(PHONGCL_DEPENDENCIES OpenCL::OpenCL OpenCL::HeadersCpp OpenImageIO::OpenImageIO
-  nlohmann_json::nlohmann_json Threads::Threads)
+  nlohmann_json::nlohmann_json simdjson::simdjson Threads::Threads)
 target_link_libraries(phongcl_objects PRIVATE ${PHONGCL_DEPENDENCIES})
 
 add_library(phongcl SHARED $<TARGET_OBJECTS:phongcl_objects>)

@@ -7,6 +7,7 @@ packages=(
   opencl-c-headers opencl-clhpp-headers        # CL/cl.h and CL/opencl.hpp
   libopenimageio-dev                           # OpenEXR/PNG/JPEG via OpenImageIO
   nlohmann-json3-dev libcli11-dev              # scene JSON, command line
+  libsimdjson-dev                              # reading scene JSON at the speed of the disk
   googletest libgtest-dev libbenchmark-dev     # tests and benchmarks
   libhalide14-0-dev                            # the Halide peer in the benchmarks
   python3-matplotlib                           # the benchmark's time-against-error plot

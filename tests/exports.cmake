@@ -14,7 +14,7 @@ endforeach()
 # Symbols whose own name is internal (std:: templates over other libraries' types are
 # libstdc++'s to export, not ours).
 foreach(internal "phongcl::build_tile_lights" "phongcl::cached_program" "phongcl::QueuePool"
-                 "nlohmann::" "OpenImageIO_v")
+                 "nlohmann::" "simdjson::" "OpenImageIO_v")
   string(REGEX MATCH "[0-9a-f]+ [A-Za-z] ${internal}" found "${symbols}")
   if(found)
     message(FATAL_ERROR "libphongcl.so exports an internal symbol: ${found}")

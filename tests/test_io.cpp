@@ -10,9 +10,11 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <phongcl/error.hpp>
 #include <phongcl/io.hpp>
+#include <phongcl/scenes.hpp>
 #include <phongcl/types.hpp>
 #include <sstream>
 #include <string>
@@ -420,6 +422,144 @@ INSTANTIATE_TEST_SUITE_P(
     [](const ::testing::TestParamInfo<BadScene>& param_info) {
       return std::string(param_info.param.name);
     });
+
+// `count` copies of kLight, the first replaced by `first`.
+std::string lights_text(std::size_t count, const std::string& first = kLight) {
+  std::string text = first;
+  for (std::size_t i = 1; i < count; ++i) text += std::string(", ") + kLight;
+  return text;
+}
+
+TEST_F(IoTest, SceneKeyGivenTwiceDeepInTheFileIsRefused) {
+  // In the last of 1,000 lights, and in the second material.
+  const std::string in_light = scene_text(
+      kMaterial,
+      lights_text(999) +
+          R"(, {"position": [1, 1, 1], "range": 2, "intensity": [1, 1, 1], "range": 3})");
+  EXPECT_EQ(expect_error([&] { phongcl::parse_scene(in_light, "s.json"); }, "s.json", ""),
+            "s.json: key 'range' is given twice in one object");
+  const std::string in_material = scene_text(
+      std::string(kMaterial) +
+          R"(, {"ambient": [0, 0, 0], "diffuse": [1, 1, 1], "specular": [1, 1, 1], "diffuse": [1, 1, 1], "shininess": 8})",
+      kLight);
+  EXPECT_EQ(expect_error([&] { phongcl::parse_scene(in_material, "s.json"); }, "s.json", ""),
+            "s.json: key 'diffuse' is given twice in one object");
+  // The same keys once each are fine.
+  EXPECT_EQ(phongcl::parse_scene(scene_text(kMaterial, lights_text(1000))).lights.size(), 1000u);
+}
+
+// max_lights and max_materials are checked against the count of the whole list before any of
+// its elements is read: the unknown key in the first light does not stop a scene of too many
+// lights first, and the message has the count of all of them.
+TEST_F(IoTest, SceneLimitsAreCheckedByCountBeforeTheListIsRead) {
+  const std::string bad_first = R"({"position": [1, 1, 1], "intensity": [1, 1, 1], "colour": 1})";
+  const std::string text = scene_text(kMaterial, lights_text(5000, bad_first));
+  phongcl::Limits limits;
+  limits.max_lights = 4000;
+  EXPECT_EQ(expect_error([&] { phongcl::parse_scene(text, "s.json", limits); }, "s.json", ""),
+            "s.json: lights: 5000 is more than the limit of 4000 (max lights)");
+  limits.max_lights = 5000;  // within the limit, the lights are read
+  expect_error([&] { phongcl::parse_scene(text, "s.json", limits); }, "s.json",
+               "unknown key 'colour' in lights[0]");
+
+  const std::string materials =
+      R"({"ambient": [0, 0, 0], "diffuse": [1, 1, 1], "specular": [1, 1, 1], "shininess": -1}, )" +
+      std::string(kMaterial) + ", " + kMaterial;
+  limits.max_materials = 2;
+  EXPECT_EQ(
+      expect_error([&] { phongcl::parse_scene(scene_text(materials, kLight), "s.json", limits); },
+                   "s.json", ""),
+      "s.json: materials: 3 is more than the limit of 2 (max materials)");
+}
+
+// A text that is not JSON is refused as such, as it always was, even where the reader meets a
+// wrong value before the fault; and so is anything after the top-level object.
+TEST_F(IoTest, SceneThatIsNotJsonIsRefusedAsSuchWhateverElseIsWrong) {
+  expect_error(
+      [&] {
+        phongcl::parse_scene(R"({"observer": "here", "materials": [], "lights": [})", "s.json");
+      },
+      "s.json", "s.json: not valid JSON: ");
+  expect_error([&] { phongcl::parse_scene(R"([1, 2] 3)", "s.json"); }, "s.json",
+               "s.json: not valid JSON: ");
+  expect_error([&] { phongcl::parse_scene(scene_text(kMaterial, kLight) + " x", "s.json"); },
+               "s.json", "s.json: not valid JSON: ");
+  expect_error([&] { phongcl::parse_scene(scene_text(kMaterial, kLight) + "}", "s.json"); },
+               "s.json", "s.json: not valid JSON: ");
+  EXPECT_EQ(phongcl::parse_scene(scene_text(kMaterial, kLight) + " \n\t").lights.size(), 1u);
+  // Keys and strings are compared unescaped, as JSON means them.
+  EXPECT_EQ(phongcl::parse_scene(
+                scene_text(kMaterial, R"({"\u0070osition": [1, 2, 3], "intensity": [1, 1, 1]})"))
+                .lights[0]
+                .position,
+            (phongcl::Vec3{1, 2, 3}));
+}
+
+// A scene of the default limit of 262,144 lights (the floor of phongcl_many_lights) with
+// every light type and optional key, and materials with names and passes that need escaping,
+// saved and loaded back exactly, float for float.
+TEST_F(IoTest, BigSceneRoundTripsExactly) {
+  phongcl::LightFieldOptions field;
+  field.width = field.height = 1;
+  field.light_count = int(phongcl::Limits{}.max_lights) - 3;
+  phongcl::Scene scene = phongcl::make_light_field(field).scene;
+  scene.background = {1e-45f, std::numeric_limits<float>::max(), 1.17549435e-38f};
+  phongcl::Light spot{{-1e30f, 2.5e-7f, 3}, {2.5f, 0.6f, 0.3f}};
+  spot.type = phongcl::LightType::spot;
+  spot.direction = {0, -1, -0.3f};
+  spot.inner_cone_angle = 0.25f;
+  spot.outer_cone_angle = 1.57079637f;
+  spot.attenuation = {0.5f, 0, 0.03f};
+  phongcl::Light sun{{0, 0, 0}, {1, 0.92f, 0.8f}};
+  sun.type = phongcl::LightType::directional;
+  sun.direction = {-0.6f, -0.5f, -0.4f};
+  phongcl::Light bulb{{-1, 0.7f, 1}, {1.2f, 1.05f, 0.85f}, 0.125f};
+  bulb.attenuation = {0, 0, 1};
+  scene.lights.insert(scene.lights.begin() + 1000, spot);
+  scene.lights.push_back(sun);
+  scene.lights.push_back(bulb);
+  scene.materials.push_back(
+      {"quote \" backslash \\ tab \t \u00e9 \u2603", {0, 0, 0}, {1, 1, 1}, {0, 0, 0}, 0});
+  scene.materials.back().diffuse_pass = "View Layer.DiffCol";
+  scene.materials.back().specular_pass = "GlossCol";
+  scene.materials.back().ambient_pass = "AO";
+  const std::string file = path("big.json");
+  phongcl::save_scene(scene, file);
+
+  const phongcl::Scene s = phongcl::load_scene(file);
+  EXPECT_EQ(s.observer, scene.observer);
+  EXPECT_EQ(s.background, scene.background);
+  ASSERT_EQ(s.materials.size(), scene.materials.size());
+  for (std::size_t i = 0; i < s.materials.size(); ++i) {
+    const phongcl::Material &a = s.materials[i], &b = scene.materials[i];
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.ambient, b.ambient);
+    EXPECT_EQ(a.diffuse, b.diffuse);
+    EXPECT_EQ(a.specular, b.specular);
+    EXPECT_EQ(a.shininess, b.shininess);
+    EXPECT_EQ(a.ambient_pass, b.ambient_pass);
+    EXPECT_EQ(a.diffuse_pass, b.diffuse_pass);
+    EXPECT_EQ(a.specular_pass, b.specular_pass);
+  }
+  ASSERT_EQ(s.lights.size(), scene.lights.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < s.lights.size(); ++i) {
+    const phongcl::Light &a = s.lights[i], &b = scene.lights[i];
+    const bool same =
+        a.type == b.type && a.intensity == b.intensity &&
+        (a.type == phongcl::LightType::directional ||
+         (a.position == b.position && a.range == b.range && a.attenuation == b.attenuation)) &&
+        (a.type == phongcl::LightType::point || a.direction == b.direction) &&
+        (a.type != phongcl::LightType::spot ||
+         (a.inner_cone_angle == b.inner_cone_angle && a.outer_cone_angle == b.outer_cone_angle));
+    if (!same && differ++ < 5) ADD_FAILURE() << "light " << i << " differs after the round trip";
+  }
+  EXPECT_EQ(differ, 0u);
+  // One light a line: the file grows with the lights, not with the indentation.
+  std::ifstream in(file);
+  const auto lines = std::count(std::istreambuf_iterator<char>(in), {}, '\n');
+  EXPECT_EQ(std::size_t(lines), scene.lights.size() + scene.materials.size() + 8);
+}
 
 // --- G-buffer EXR -----------------------------------------------------------------------------
 

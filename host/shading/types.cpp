@@ -27,9 +27,17 @@ bool all_finite(const std::array<float, 3>& v) {
 
 bool all_non_negative(const std::array<float, 3>& v) { return v[0] >= 0 && v[1] >= 0 && v[2] >= 0; }
 
+// "<list>[<index>].<key>", or "<key>" without a list: made only for a message, since
+// validate_scene runs over every light of every scene loaded and shaded.
+std::string value_name(const char* list, std::size_t index, const char* key) {
+  return list ? std::string(list) + "[" + std::to_string(index) + "]." + key : std::string(key);
+}
+
 // Throws "<where>: <name> must be finite (got ...)" or "... must be >= 0 (got ...)".
 void check_triple(const std::array<float, 3>& v, bool non_negative, const std::string& where,
-                  const std::string& name) {
+                  const char* list, std::size_t index, const char* key) {
+  if (all_finite(v) && (!non_negative || all_non_negative(v))) return;
+  const std::string name = value_name(list, index, key);
   if (!all_finite(v)) {
     throw Error(where + ": " + name + " must be finite (got " + format_triple(v) + ")");
   }
@@ -38,7 +46,10 @@ void check_triple(const std::array<float, 3>& v, bool non_negative, const std::s
   }
 }
 
-void check_number(float v, const std::string& where, const std::string& name) {
+void check_number(float v, const std::string& where, const char* list, std::size_t index,
+                  const char* key) {
+  if (std::isfinite(v) && v >= 0) return;
+  const std::string name = value_name(list, index, key);
   if (!std::isfinite(v)) {
     throw Error(where + ": " + name + " must be finite (got " + format_number(v) + ")");
   }
@@ -173,39 +184,37 @@ std::size_t Image::channel_index(const std::string& name) const {
 }
 
 void validate_scene(const Scene& scene, const std::string& where) {
-  check_triple(scene.observer, false, where, "observer");
-  check_triple(scene.background, false, where, "background");
+  check_triple(scene.observer, false, where, nullptr, 0, "observer");
+  check_triple(scene.background, false, where, nullptr, 0, "background");
   if (scene.materials.empty()) {
     throw Error(where + ": materials must contain at least one material");
   }
   for (std::size_t i = 0; i < scene.materials.size(); ++i) {
     const Material& m = scene.materials[i];
-    const std::string name = "materials[" + std::to_string(i) + "]";
-    check_triple(m.ambient, true, where, name + ".ambient");
-    check_triple(m.diffuse, true, where, name + ".diffuse");
-    check_triple(m.specular, true, where, name + ".specular");
-    check_number(m.shininess, where, name + ".shininess");
+    check_triple(m.ambient, true, where, "materials", i, "ambient");
+    check_triple(m.diffuse, true, where, "materials", i, "diffuse");
+    check_triple(m.specular, true, where, "materials", i, "specular");
+    check_number(m.shininess, where, "materials", i, "shininess");
   }
   for (std::size_t i = 0; i < scene.lights.size(); ++i) {
     const Light& light = scene.lights[i];
-    const std::string name = "lights[" + std::to_string(i) + "]";
-    check_triple(light.intensity, true, where, name + ".intensity");
-    auto fail = [&](const std::string& key, const std::string& problem) {
-      throw Error(where + ": " + name + "." + key + " " + problem);
+    check_triple(light.intensity, true, where, "lights", i, "intensity");
+    auto fail = [&](const char* key, const std::string& problem) {
+      throw Error(where + ": " + value_name("lights", i, key) + " " + problem);
     };
     if (light.type == LightType::directional) {
       if (light.range != 0) fail("range", "is not allowed on a directional light");
       if (light.has_attenuation()) fail("attenuation", "is not allowed on a directional light");
     } else {
-      check_triple(light.position, false, where, name + ".position");
-      check_number(light.range, where, name + ".range");
-      check_triple(light.attenuation, true, where, name + ".attenuation");
+      check_triple(light.position, false, where, "lights", i, "position");
+      check_number(light.range, where, "lights", i, "range");
+      check_triple(light.attenuation, true, where, "lights", i, "attenuation");
       if (light.attenuation[0] == 0 && light.attenuation[1] == 0 && light.attenuation[2] == 0) {
         fail("attenuation", "must not be all 0 (got [0, 0, 0])");
       }
     }
     if (light.type != LightType::point) {
-      check_triple(light.direction, false, where, name + ".direction");
+      check_triple(light.direction, false, where, "lights", i, "direction");
       if (light.direction[0] == 0 && light.direction[1] == 0 && light.direction[2] == 0) {
         fail("direction", "must not be zero (got [0, 0, 0])");
       }
