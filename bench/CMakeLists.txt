@@ -111,3 +111,14 @@ if(PHONGCL_BUILD_TESTS)
             --out ${CMAKE_CURRENT_BINARY_DIR}/many_lights_smoke.json)
   set_tests_properties(bench.many_lights_smoke PROPERTIES TIMEOUT 120)
 endif()
+
+add_executable(phongcl_scene_files phongcl_scene_files.cpp)
+target_compile_options(phongcl_scene_files PRIVATE ${PHONGCL_WARNINGS})
+target_link_libraries(phongcl_scene_files PRIVATE phongcl CLI11::CLI11 nlohmann_json::nlohmann_json)
+if(PHONGCL_BUILD_TESTS)
+  add_test(NAME bench.scene_files_smoke
+    COMMAND phongcl_scene_files --lights 1000 --job-lights 64 --size 32 --repeat 1
+            --dir ${CMAKE_CURRENT_BINARY_DIR}/scene_files_smoke
+            --out ${CMAKE_CURRENT_BINARY_DIR}/scene_files_smoke.json)
+  set_tests_properties(bench.scene_files_smoke PROPERTIES TIMEOUT 120)
+endif()
