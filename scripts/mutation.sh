@@ -50,6 +50,8 @@ mutations=(
   "error measure with a floor of 1e-3 instead of 1e-6|host/shading/compare.cpp|const double floor = 1e-6 * largest;|const double floor = 1e-3 * largest;|"
   "banded EXR output repeats its second band|host/shading/shade_to_exr.cpp|const int following = first_row + band_rows;|const int following = band_rows;|ShadeToExr.*"
   "a band of a G-buffer file read from the top|host/io/image_io.cpp|const int y = spec.y + first_row + first;|const int y = spec.y + first;|IoTest.*"
+  "scene keys given twice let through|host/io/scene_io.cpp|if (seen(index)) problem =|if (false && seen(index)) problem =|IoTest.Scene*"
+  "scene numbers written with 6 digits|host/io/scene_io.cpp|std::to_chars(buffer, buffer + sizeof buffer, value);|std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 6);|IoTest.*RoundTrip*"
 )
 
 # Splits one entry into name, file, original, mutated, filter ("\|" is a literal bar).
