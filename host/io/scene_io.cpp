@@ -482,15 +482,12 @@ void check_scene_bytes(std::size_t bytes, const std::string& where, const Limits
               " bytes long (max scene bytes)");
 }
 
-// Reads the first `length` bytes of `text` as a scene; simdjson reads up to
-// SIMDJSON_PADDING bytes past them, so they are appended here (as white space) unless the
-// caller did.
-Scene parse_text(std::string text, std::size_t length, const std::string& where,
-                 const Limits& limits) {
-  check_scene_bytes(length, where, limits);
-  if (text.size() < length + simdjson::SIMDJSON_PADDING) {
-    text.resize(length + simdjson::SIMDJSON_PADDING, ' ');
-  }
+// Reads `text`, already checked against max_scene_bytes, as a scene. simdjson reads up to
+// SIMDJSON_PADDING bytes past the end, so they are appended here, as white space (the
+// callers reserve room for them).
+Scene parse_text(std::string text, const std::string& where, const Limits& limits) {
+  const std::size_t length = text.size();
+  text.append(simdjson::SIMDJSON_PADDING, ' ');
   od::parser parser;
   try {
     od::document root = parser.iterate(text.data(), length, text.size());
@@ -630,7 +627,7 @@ Scene parse_scene(const std::string& json_text, const std::string& where, const 
   std::string text;
   text.reserve(json_text.size() + simdjson::SIMDJSON_PADDING);
   text = json_text;
-  return parse_text(std::move(text), json_text.size(), where, limits);
+  return parse_text(std::move(text), where, limits);
 }
 
 Scene load_scene(const std::string& path, const Limits& limits) {
@@ -649,8 +646,7 @@ Scene load_scene(const std::string& path, const Limits& limits) {
     check_scene_bytes(text.size(), path, limits);
   }
   if (in.bad()) throw Error(path + ": cannot read (" + std::strerror(errno) + ")");
-  const std::size_t length = text.size();
-  return parse_text(std::move(text), length, path, limits);
+  return parse_text(std::move(text), path, limits);
 }
 
 void save_scene(const Scene& scene, const std::string& path) {
