@@ -65,8 +65,6 @@ mutations=(
   "multilayer and pass names matched in their own case|host/io/gbuffer_io.cpp|base_lower == lower(short_name) \|\| lower(last_component(base)) == lower(long_name);|base_lower == lower(short_name) \|\| last_component(base) == long_name;|RendererFiles.LayerAndPassNames*"
   "a triple's channels grouped by their base's case|host/io/gbuffer_io.cpp|return t.subimage == s && lower(t.base) == base_lower;|return t.subimage == s && t.base == base;|RendererFiles.LayerAndPassNames*"
   "colour-pass channels written in lower case|host/io/gbuffer_io.cpp|for (const char* channel : {\".R\", \".G\", \".B\"}) image.channels.push_back(pass + channel);|for (const char* channel : {\".r\", \".g\", \".b\"}) image.channels.push_back(pass + channel);|RendererFiles.WrittenFiles*"
-  "a key given twice looked for at the top level only|host/io/scene_io.cpp|if (event == json::parse_event_t::key && !open_objects.back().insert(parsed).second &&|if (event == json::parse_event_t::key && open_objects.size() == 1 && !open_objects.back().insert(parsed).second &&|SceneKeys.*"
-  "a closed object's keys kept as the open one's|host/io/scene_io.cpp|if (event == json::parse_event_t::object_end) open_objects.pop_back();||SceneKeys.*"
   "colour passes leave the tolerance skips on|host/shading/context.cpp|job.factors.any() ? 0.0 : options.tolerance, options.culling,|options.tolerance, options.culling,|ToleranceSkips.ColourPasses*"
   "tolerance bound's range window (d/R)^2 instead of (d/R)^4|host/shading/culling.cpp|const double w = std::clamp(1 - q * q * q * q, 0.0, 1.0);|const double w = std::clamp(1 - q * q, 0.0, 1.0);|ToleranceSkips.RangedLights*"
   "tolerance floor from the tile's largest ambient coefficient|host/shading/culling.cpp|b.ambient_low[c] = first ? ambient : std::min(b.ambient_low[c], ambient);|b.ambient_low[c] = first ? ambient : std::max(b.ambient_low[c], ambient);|ToleranceSkips.RangedLights*"
@@ -81,6 +79,8 @@ mutations=(
   "tool: output checked against the inputs of the first frame only|tools/phongcl.cpp|for (int frame = sequence.first_frame; frame <= sequence.last_frame; ++frame) {|for (int frame = sequence.first_frame; frame <= sequence.first_frame; ++frame) {|ToolFrames.AnOutput*"
   "tool: frames read without the limit options|tools/phongcl.cpp|sequence.limits = limits;|sequence.limits = phongcl::Limits{};|ToolFrames.TheLimits*"
   "tool: render without its --tolerance|tools/phongcl.cpp|options.tolerance = tolerance;|options.tolerance = 0;|ToolFrames.EveryFrame*"
+  "scene keys given twice let through|host/io/scene_io.cpp|if (seen(index)) problem =|if (false && seen(index)) problem =|IoTest.Scene*"
+  "scene numbers written with 6 digits|host/io/scene_io.cpp|std::to_chars(buffer, buffer + sizeof buffer, value);|std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 6);|IoTest.*RoundTrip*"
 )
 
 # Splits one entry into name, file, original, mutated, filter ("\|" is a literal bar).
