@@ -121,10 +121,11 @@ static inline vec3v normalize_with_length(vec3v v, realv* length) {
   vec3v unit = {v.x * inverse, v.y * inverse, v.z * inverse};
   if (all_lanes(safe)) return unit;
 
-  // Divide by the largest component first: the scaled squares lie in [1, 3].
+  // Scale exactly by the power of two that brings the largest component into [1, 2): the
+  // scaled squares lie in [1, 12) (1 / largest would overflow for a subnormal largest).
   realv largest = fmax(fabs(v.x), fmax(fabs(v.y), fabs(v.z)));
-  realv scale = (realv)1 / largest;
-  vec3v scaled = {v.x * scale, v.y * scale, v.z * scale};
+  intv exponent = -ilogb(largest);
+  vec3v scaled = {ldexp(v.x, exponent), ldexp(v.y, exponent), ldexp(v.z, exponent)};
   realv scaled_squared = dot3(scaled, scaled);
   realv scaled_inverse = inverse_sqrt(scaled_squared);
   realv scaled_length = select(largest * (scaled_squared * scaled_inverse), (realv)0, largest == 0);
@@ -171,10 +172,12 @@ typedef struct {
 } scaled_normal_t;
 
 static inline scaled_normal_t scaled_normal_of(vec3v raw_normal) {
-  realv scale =
-      ldexp((realv)1, -ilogb(fmax(fabs(raw_normal.x), fmax(fabs(raw_normal.y), fabs(raw_normal.z)))));
+  // ldexp of each component, not times ldexp(1, e), which overflows for a subnormal normal.
+  intv exponent =
+      -ilogb(fmax(fabs(raw_normal.x), fmax(fabs(raw_normal.y), fabs(raw_normal.z))));
   scaled_normal_t scaled;
-  scaled.normal = (vec3v){raw_normal.x * scale, raw_normal.y * scale, raw_normal.z * scale};
+  scaled.normal = (vec3v){ldexp(raw_normal.x, exponent), ldexp(raw_normal.y, exponent),
+                          ldexp(raw_normal.z, exponent)};
   scaled.inverse_length = (realv)1 / sqrt(dot3(scaled.normal, scaled.normal));
   return scaled;
 }
@@ -308,10 +311,10 @@ static inline ffv ff_mul(ffv a, ffv b) {
 // largest component into [1, 2) (no overflow or underflow for any finite vector), with
 // 1/sqrt refined by one Newton step in float-float.
 static inline void ff_normalize(ffv* x, ffv* y, ffv* z) {
-  realv scale = ldexp((realv)1, -ilogb(fmax(fabs(x->hi), fmax(fabs(y->hi), fabs(z->hi)))));
-  *x = (ffv){x->hi * scale, x->lo * scale};
-  *y = (ffv){y->hi * scale, y->lo * scale};
-  *z = (ffv){z->hi * scale, z->lo * scale};
+  intv e = -ilogb(fmax(fabs(x->hi), fmax(fabs(y->hi), fabs(z->hi))));  // ldexp(1, e) may overflow
+  *x = (ffv){ldexp(x->hi, e), ldexp(x->lo, e)};
+  *y = (ffv){ldexp(y->hi, e), ldexp(y->lo, e)};
+  *z = (ffv){ldexp(z->hi, e), ldexp(z->lo, e)};
   ffv squared = ff_add(ff_add(ff_mul(*x, *x), ff_mul(*y, *y)), ff_mul(*z, *z));
   realv estimate = rsqrt(squared.hi);
   ffv estimate_squared = ff_mul((ffv){estimate, 0}, (ffv){estimate, 0});

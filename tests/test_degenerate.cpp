@@ -120,6 +120,32 @@ TEST(DegenerateInput, EmptyGBufferGivesEmptyImage) {
   EXPECT_EQ(parts.channels.back(), "lightcount");
 }
 
+// Only a zero normal is background: one of subnormal components (about 1e-40, down to
+// the smallest float) is normalized like any other, and so is a light direction.
+TEST_P(Degenerate, SubnormalNormalsAndDirectionsAreNormalizedLikeAnyOther) {
+  const float tiny = 1e-40f, smallest = std::numeric_limits<float>::denorm_min();
+  ASSERT_LT(tiny, std::numeric_limits<float>::min());  // subnormal
+  const Scene scene = basic_scene({0, 0, 5}, {3, 1, 2}, 16);
+  const std::pair<Vec3, Vec3> normals[] = {{{0, 0, tiny}, {0, 0, 1}},
+                                           {{tiny, 0, tiny}, {1, 0, 1}},
+                                           {{-tiny, 2 * tiny, 3 * tiny}, {-1, 2, 3}},
+                                           {{0, smallest, 0}, {0, 1, 0}}};
+  for (const auto& [small, unit] : normals) {
+    const Rgb expected = shade_one(one_pixel({0, 0, 0}, unit), scene, GetParam());
+    const Rgb rgb = shade_one(one_pixel({0, 0, 0}, small), scene, GetParam());
+    ASSERT_GT(expected[1], 0.2f);  // diffuse and specular, not ambient only
+    expect_rgb_near(rgb, {expected[0], expected[1], expected[2]}, GetParam());
+  }
+  Scene directional = scene;
+  directional.lights[0].type = LightType::directional;
+  directional.lights[0].direction = {-tiny, 0, -tiny};
+  const Rgb rgb = shade_one(one_pixel({0, 0, 0}, {0, 0, 1}), directional, GetParam());
+  directional.lights[0].direction = {-1, 0, -1};
+  const Rgb expected = shade_one(one_pixel({0, 0, 0}, {0, 0, 1}), directional, GetParam());
+  ASSERT_GT(expected[1], 0.2f);
+  expect_rgb_near(rgb, {expected[0], expected[1], expected[2]}, GetParam());
+}
+
 INSTANTIATE_TEST_SUITE_P(AllModes, Degenerate, ::testing::ValuesIn(kAllModes), mode_test_name);
 
 }  // namespace
