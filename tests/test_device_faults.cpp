@@ -1,7 +1,9 @@
 // Device problems (docs/hardening.md): no OpenCL platform, a failing kernel build, and a device
 // without double precision.
+#include <fcntl.h>
 #include <unistd.h>
 
+#include <ctime>
 #include <filesystem>
 
 #include "devices.hpp"        // private: all_opencl_devices
@@ -43,6 +45,17 @@ TEST_F(DeviceFaults, NoPlatformSaysWhatToInstall) {
   EXPECT_FALSE(fs::exists(dir_ / "demo.png"));
 }
 
+// Out of file descriptors the ICD loader loads no driver: the message says so, not that
+// one should be installed.
+TEST_F(DeviceFaults, TooFewFileDescriptorsAreNamed) {
+  const ToolResult result = run_tool("info", dir_, "prlimit --nofile=4");
+  EXPECT_EQ(result.exit_code, 1) << result.err;
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  EXPECT_NE(result.err.find("Too many open files; the limit is 4 open files"), std::string::npos)
+      << result.err;
+  EXPECT_EQ(result.err.find("install"), std::string::npos) << result.err;
+}
+
 TEST_F(DeviceFaults, KernelBuildFailureCarriesTheBuildLog) {
   const cl::Device device = all_opencl_devices().at(std::size_t(shared_context().device().index));
   const char* const broken = "kernel void broken(global float* out) { out[0] = undeclared; }";
@@ -56,6 +69,35 @@ TEST_F(DeviceFaults, KernelBuildFailureCarriesTheBuildLog) {
     EXPECT_NE(message.find("CL_BUILD_PROGRAM_FAILURE; build log:"), std::string::npos) << message;
     EXPECT_NE(message.find(e.build_log()), std::string::npos) << message;
   }
+}
+
+// What the kernel compiler prints itself (PoCL's clang: "137 warnings generated." on a cold
+// cache) goes to the build log file, not to the terminal.
+TEST_F(DeviceFaults, KernelCompilerOutputGoesToTheBuildLogNotToStderr) {
+  const cl::Device device = all_opencl_devices().at(std::size_t(shared_context().device().index));
+  static const char source[] =
+      "#warning phongcl_compiler_chatter\nkernel void chatty(global float* out) { out[0] = 1; }";
+  // Options of this run's own, so that PoCL's kernel cache has never seen the build.
+  const std::string options = "-cl-std=CL1.2 -DPHONGCL_RUN=" + std::to_string(::getpid()) + "_" +
+                              std::to_string(std::time(nullptr));
+  const fs::path log = dir_ / "build.log", printed = dir_ / "stderr.txt";
+  ASSERT_EQ(::setenv("PHONGCL_BUILD_LOG", log.c_str(), 1), 0);
+  std::fflush(stderr);
+  const int saved = ::dup(2);
+  const int capture = ::open(printed.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  ASSERT_GE(::dup2(capture, 2), 0);
+  cached_program(device, source, options);
+  std::fflush(stderr);
+  ::dup2(saved, 2);
+  ::close(saved);
+  ::close(capture);
+  ::unsetenv("PHONGCL_BUILD_LOG");
+  EXPECT_EQ(file_bytes(printed), "");
+  const std::string logged = file_bytes(log);
+  // PoCL puts the warning itself in the build log and prints its count.
+  EXPECT_NE(logged.find("1 warning generated."), std::string::npos) << logged;
+  EXPECT_NE(logged.find("kernel build with options '" + options + "'"), std::string::npos)
+      << logged;
 }
 
 TEST_F(DeviceFaults, ReferenceNeedsFp64AndTheOtherModesDoNot) {

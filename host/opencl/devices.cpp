@@ -1,6 +1,12 @@
 #include "devices.hpp"
 
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 
 namespace phongcl {
@@ -23,6 +29,27 @@ std::vector<cl::Device> all_opencl_devices() {
     devices.insert(devices.end(), platform_devices.begin(), platform_devices.end());
   }
   if (devices.empty()) {
+    // The ICD loader says nothing of why it loaded no driver. Loading one takes a few
+    // file descriptors at once: where the process may open few more (ulimit -n), that is
+    // why, and installing a driver would not cure it.
+    int probes[16], opened = 0, error = 0;
+    for (int& fd : probes) {
+      if ((fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC)) < 0) {
+        error = errno;
+        break;
+      }
+      ++opened;
+    }
+    for (int i = 0; i < opened; ++i) ::close(probes[i]);
+    if (error == EMFILE || error == ENFILE) {
+      struct rlimit limit {};
+      ::getrlimit(RLIMIT_NOFILE, &limit);
+      throw Error("no OpenCL device found: the OpenCL drivers could not be loaded with " +
+                      std::to_string(opened) + " more files open at most (" + std::strerror(error) +
+                      "; the limit is " + std::to_string(limit.rlim_cur) +
+                      " open files, see ulimit -n)",
+                  CL_DEVICE_NOT_FOUND);
+    }
     throw Error(
         "no OpenCL device found: install an OpenCL driver, for example PoCL for CPUs "
         "(Debian: apt-get install pocl-opencl-icd)",

@@ -1,10 +1,84 @@
+#include <algorithm>
 #include <phongcl/error.hpp>
+#include <string>
 #include <utility>
 
 namespace phongcl {
 
+namespace {
+
+// Length of the valid UTF-8 sequence of a printable character at text[i], or 0.
+std::size_t printable_at(const std::string& text, std::size_t i) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned char first = byte(i);
+  if (first >= 0x20 && first < 0x7f) return 1;
+  const std::size_t length = first >= 0xc2 && first <= 0xdf   ? 2
+                             : first >= 0xe0 && first <= 0xef ? 3
+                             : first >= 0xf0 && first <= 0xf4 ? 4
+                                                              : 0;
+  if (length == 0 || i + length > text.size()) return 0;
+  for (std::size_t k = 1; k < length; ++k) {
+    if ((byte(i + k) & 0xc0) != 0x80) return 0;
+  }
+  // Neither overlong nor a surrogate nor past U+10FFFF (the second byte's range).
+  const unsigned char second = byte(i + 1);
+  if ((first == 0xe0 && second < 0xa0) || (first == 0xed && second > 0x9f) ||
+      (first == 0xf0 && second < 0x90) || (first == 0xf4 && second > 0x8f)) {
+    return 0;
+  }
+  return length;
+}
+
+// Messages echo what they were given (file names, keys, numbers, a parser's excerpt): a
+// byte that is not printable UTF-8 becomes \xNN, a run of more than 40 digits is cut to
+// its first 20 and its length, and a message to 1000 bytes, so that no input can fill
+// the terminal or send it control sequences. A build failure's message keeps its lines
+// (its build log is the point of it).
+std::string printable(const std::string& message, bool keep_lines) {
+  std::string text;
+  for (std::size_t i = 0; i < message.size();) {
+    std::size_t digits = 0;
+    while (i + digits < message.size() && message[i + digits] >= '0' &&
+           message[i + digits] <= '9') {
+      ++digits;
+    }
+    if (digits > 40) {
+      text += message.substr(i, 20) + "...(" + std::to_string(digits) + " digits)";
+      i += digits;
+      continue;
+    }
+    if (digits > 0) {
+      text += message.substr(i, digits);
+      i += digits;
+      continue;
+    }
+    const char c = message[i];
+    const std::size_t length = printable_at(message, i);
+    if (length > 0 || (keep_lines && (c == '\n' || c == '\t'))) {
+      text += message.substr(i, std::max<std::size_t>(length, 1));
+      i += std::max<std::size_t>(length, 1);
+      continue;
+    }
+    static const char hex[] = "0123456789abcdef";
+    const unsigned char byte = static_cast<unsigned char>(c);
+    text += std::string("\\x") + hex[byte >> 4] + hex[byte & 15];
+    ++i;
+  }
+  const std::size_t cap = 1000;
+  if (!keep_lines && text.size() > cap) {
+    std::size_t cut = cap;
+    while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xc0) == 0x80) --cut;
+    text = text.substr(0, cut) + "...(" + std::to_string(text.size() - cut) + " bytes more)";
+  }
+  return text;
+}
+
+}  // namespace
+
 Error::Error(const std::string& message, int opencl_code, std::string build_log)
-    : std::runtime_error(message), opencl_code_(opencl_code), build_log_(std::move(build_log)) {}
+    : std::runtime_error(printable(message, !build_log.empty())),
+      opencl_code_(opencl_code),
+      build_log_(std::move(build_log)) {}
 
 std::string opencl_error_name(int opencl_code) {
   switch (opencl_code) {

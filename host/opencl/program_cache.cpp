@@ -1,8 +1,14 @@
 #include "program_cache.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -50,6 +56,83 @@ cl::Context context_locked(const cl::Device& device) {
   return context;
 }
 
+// The kernel compiler may write to the process's stderr itself (PoCL's clang prints
+// "137 warnings generated." on a cold cache), which is not the user's terminal's business:
+// while a program is built, file descriptor 2 goes to a temporary file instead.
+// A compiler that ends the process (LLVM's "LLVM ERROR: IO failure on output stream" on a
+// full disk calls exit) must not take its last words with it: at exit, an active capture
+// puts stderr back and copies what it caught there.
+class StderrCapture {
+ public:
+  StderrCapture() {
+    std::fflush(stderr);
+    file_ = std::tmpfile();
+    if (file_ == nullptr) return;
+    saved_ = ::dup(2);
+    if (saved_ >= 0 && ::dup2(::fileno(file_), 2) < 0) {
+      ::close(saved_);
+      saved_ = -1;
+    }
+    static const bool registered = std::atexit([] {
+                                     if (active != nullptr) {
+                                       const std::string text = active->finish();
+                                       if (::write(2, text.data(), text.size()) < 0) return;
+                                     }
+                                   }) == 0;
+    if (registered) active = this;  // builds are serialized by cache_mutex
+  }
+  StderrCapture(const StderrCapture&) = delete;
+  StderrCapture& operator=(const StderrCapture&) = delete;
+  ~StderrCapture() { finish(); }
+
+  // Puts stderr back; returns what was written to it meanwhile.
+  std::string finish() {
+    if (active == this) active = nullptr;
+    std::string text;
+    if (saved_ >= 0) {
+      std::fflush(stderr);
+      ::dup2(saved_, 2);
+      ::close(saved_);
+      saved_ = -1;
+      std::rewind(file_);
+      char buffer[4096];
+      for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, file_)) > 0;) {
+        text.append(buffer, n);
+      }
+    }
+    if (file_ != nullptr) std::fclose(file_);
+    file_ = nullptr;
+    return text;
+  }
+
+ private:
+  static inline StderrCapture* active = nullptr;
+  std::FILE* file_ = nullptr;
+  int saved_ = -1;
+};
+
+// Appends what a build wrote to stderr to the kernel build log: PHONGCL_BUILD_LOG, else
+// $XDG_CACHE_HOME/phongcl/build.log, else ~/.cache/phongcl/build.log (docs/building.md).
+// Where none can be written, the text is dropped: it never reaches the terminal.
+void log_compiler_output(const std::string& text, const std::string& options) {
+  if (text.empty()) return;
+  namespace fs = std::filesystem;
+  fs::path log;
+  if (const char* path = std::getenv("PHONGCL_BUILD_LOG"); path && *path) {
+    log = path;
+  } else if (const char* cache = std::getenv("XDG_CACHE_HOME"); cache && *cache) {
+    log = fs::path(cache) / "phongcl" / "build.log";
+  } else if (const char* home = std::getenv("HOME"); home && *home) {
+    log = fs::path(home) / ".cache" / "phongcl" / "build.log";
+  } else {
+    return;
+  }
+  std::error_code ignored;
+  if (log.has_parent_path()) fs::create_directories(log.parent_path(), ignored);
+  std::ofstream(log, std::ios::app) << "phongcl: kernel build with options '" << options << "':\n"
+                                    << text << (text.back() == '\n' ? "" : "\n");
+}
+
 }  // namespace
 
 cl::Context shared_context(const cl::Device& device) {
@@ -73,12 +156,17 @@ cl::Program cached_program(const cl::Device& device, const char* source,
   }
 
   cl::Program program;
+  StderrCapture compiler_output;
   try {
     program = cl::Program(context_locked(device), std::string(source));
     program.build(std::vector<cl::Device>{device}, options.c_str());
+    log_compiler_output(compiler_output.finish(), options);
   } catch (const cl::BuildError& error) {
+    const std::string printed = compiler_output.finish();
+    log_compiler_output(printed, options);
     std::string log;
     for (const auto& [unused_device, device_log] : error.getBuildLog()) log += device_log;
+    if (log.empty()) log = printed;
     throw Error("building the OpenCL program with options '" + options + "' failed with " +
                     opencl_error_name(error.err()) + "; build log:\n" + log,
                 error.err(), log);
