@@ -89,6 +89,7 @@ add_library(phongcl_objects OBJECT
   host/io/exr_check.cpp
   host/io/gbuffer_io.cpp
   host/io/image_io.cpp
+  host/io/atomic_file.cpp
   host/scenes/scenes.cpp
   host/shading/compare.cpp
   host/scenes/stress.cpp

@@ -49,7 +49,7 @@ mutations=(
   "negative colour-pass values not background|kernels/phong.cl|geometry &= isfinite(factors[c]) & (factors[c] >= 0);|geometry &= isfinite(factors[c]);|"
   "error measure with a floor of 1e-3 instead of 1e-6|host/shading/compare.cpp|const double floor = 1e-6 * largest;|const double floor = 1e-3 * largest;|"
   "banded EXR output repeats its second band|host/shading/shade_to_exr.cpp|const int following = first_row + band_rows;|const int following = band_rows;|ShadeToExr.*"
-  "a band of a G-buffer file read from the top|host/io/image_io.cpp|const int y = spec.y + first_row + first;|const int y = spec.y + first;|IoTest.*"
+  "a band of a G-buffer file read from the top|host/io/image_io.cpp|const int y = first_row + first;|const int y = first;|IoTest.*"
 )
 
 # Splits one entry into name, file, original, mutated, filter ("\|" is a literal bar).

@@ -18,7 +18,8 @@ add_executable(phongcl_tests
   test_soak.cpp
   test_device_faults.cpp
   test_kernel_arguments.cpp
-  test_light_types.cpp)
+  test_light_types.cpp
+  test_faults.cpp)
 target_compile_options(phongcl_tests PRIVATE ${PHONGCL_WARNINGS})
 target_link_libraries(phongcl_tests PRIVATE phongcl_internal GTest::gtest_main)
 target_compile_definitions(phongcl_tests PRIVATE
@@ -32,6 +33,18 @@ target_link_libraries(phongcl_no_fp64_shim PRIVATE OpenCL::Headers ${CMAKE_DL_LI
 add_dependencies(phongcl_tests phongcl_no_fp64_shim)
 target_compile_definitions(phongcl_tests PRIVATE
   PHONGCL_NO_FP64_SHIM="$<TARGET_FILE:phongcl_no_fp64_shim>")
+# One library call in a process of its own, for the tests of full disks and memory limits.
+add_executable(phongcl_fault_probe fault_probe.cpp)
+target_compile_options(phongcl_fault_probe PRIVATE ${PHONGCL_WARNINGS})
+target_link_libraries(phongcl_fault_probe PRIVATE phongcl)
+add_dependencies(phongcl_tests phongcl_fault_probe)
+# ... and where no file system can be mounted for them, a shim that fills a directory.
+add_library(phongcl_full_disk_shim MODULE full_disk_shim.cpp)
+target_link_libraries(phongcl_full_disk_shim PRIVATE ${CMAKE_DL_LIBS})
+add_dependencies(phongcl_tests phongcl_full_disk_shim)
+target_compile_definitions(phongcl_tests PRIVATE
+  PHONGCL_FAULT_PROBE="$<TARGET_FILE:phongcl_fault_probe>"
+  PHONGCL_FULL_DISK_SHIM="$<TARGET_FILE:phongcl_full_disk_shim>")
 gtest_discover_tests(phongcl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # The installed package works for a consumer that knows only docs/api.md.

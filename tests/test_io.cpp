@@ -173,6 +173,23 @@ TEST(Types, NewGBufferIsBackgroundAndMaterialPlaneIsLazy) {
   EXPECT_THROW(g.set_pixel(6, {0, 0, 0}, {0, 0, 1}), phongcl::Error);
 }
 
+// Messages echo their input, capped: bytes that are not printable UTF-8 as \\xNN, more
+// than 40 digits cut to 20 and a count, the whole to 1000 bytes; UTF-8 names stay as
+// they are.
+TEST(Types, ErrorMessagesCapWhatTheyEcho) {
+  const std::string digits(100000, '7');
+  const std::string echoed =
+      phongcl::Error("f.json: bad '\xff\x1b[31m' and " + digits + " (\xc3\xa9)").what();
+  EXPECT_EQ(echoed, "f.json: bad '\\xff\\x1b[31m' and " + std::string(20, '7') +
+                        "...(100000 digits) (\xc3\xa9)");
+  const std::string words = phongcl::Error("g.exr: " + std::string(5000, 'a')).what();
+  EXPECT_EQ(words.size(), 1000u + std::string("...(4007 bytes more)").size()) << words;
+  EXPECT_EQ(words.substr(1000), "...(4007 bytes more)");
+  // A build failure keeps its log's lines.
+  EXPECT_EQ(std::string(phongcl::Error("build failed:\nline 2", -11, "line 2").what()),
+            "build failed:\nline 2");
+}
+
 TEST(Types, ChannelIndex) {
   const phongcl::Image image = rgb_image(1, 1, {1}, {2}, {3});
   EXPECT_EQ(image.channel_index("G"), 1u);
@@ -528,6 +545,96 @@ TEST_F(IoTest, GBufferLowercaseRgbNamesAndMaterialRounding) {
   EXPECT_EQ(g.position_z, (std::vector<float>{20, 21, 22, 23}));
   EXPECT_EQ(g.normal_z, (std::vector<float>{1, 1, 1, 1}));
   EXPECT_EQ(g.material, (std::vector<int32_t>{1, 2, -1, -1}));  // NaN and negative: background
+}
+
+// A G-buffer of width x 1 pixels (P = (i, 0, 0), N = (0, 0, 1)) whose material channel
+// is stored as OpenEXR's 32-bit UINT.
+void write_uint_material_exr(const std::string& file, const std::vector<uint32_t>& material) {
+  const int width = int(material.size());
+  OIIO::ImageSpec spec(width, 1, 7, OIIO::TypeDesc::FLOAT);
+  spec.channelnames = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "material"};
+  spec.channelformats = std::vector<OIIO::TypeDesc>(6, OIIO::TypeDesc::FLOAT);
+  spec.channelformats.push_back(OIIO::TypeDesc::UINT32);
+  spec.alpha_channel = -1;
+  std::vector<unsigned char> pixels;  // native: 6 floats and a uint32 per pixel
+  for (int i = 0; i < width; ++i) {
+    const float values[6] = {float(i), 0, 0, 0, 0, 1};
+    const auto* bytes = reinterpret_cast<const unsigned char*>(values);
+    pixels.insert(pixels.end(), bytes, bytes + sizeof values);
+    const auto* index = reinterpret_cast<const unsigned char*>(&material[std::size_t(i)]);
+    pixels.insert(pixels.end(), index, index + sizeof(uint32_t));
+  }
+  auto out = OIIO::ImageOutput::create(file);
+  ASSERT_TRUE(out && out->open(file, spec)) << OIIO::geterror();
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UNKNOWN, pixels.data())) << out->geterror();
+  ASSERT_TRUE(out->close()) << out->geterror();
+}
+
+TEST_F(IoTest, UintMaterialChannelsAreReadByValue) {
+  write_uint_material_exr(path("g.exr"), {1, 2, 5, 0});
+  EXPECT_EQ(phongcl::load_gbuffer(path("g.exr")).material, (std::vector<int32_t>{1, 2, 5, 0}));
+  // Past any scene's materials: refused with the value as stored.
+  write_uint_material_exr(path("g.exr"), {1, 4294967295u});
+  expect_error([&] { phongcl::load_gbuffer(path("g.exr")); }, "g.exr",
+               "pixel (1, 0) has material index 4294967295, past the 65536 materials a scene "
+               "may have (max materials)");
+  phongcl::Limits limits;
+  limits.max_materials = 5;
+  write_uint_material_exr(path("g.exr"), {1, 2, 5, 0});
+  expect_error([&] { phongcl::load_gbuffer(path("g.exr"), limits); }, "g.exr",
+               "pixel (2, 0) has material index 5, past the 5 materials");
+}
+
+TEST_F(IoTest, AMaterialIndexOfInfinityIsRefusedWithItsValue) {
+  const float inf = std::numeric_limits<float>::infinity();
+  for (const auto& [value, text] :
+       std::vector<std::pair<float, std::string>>{{inf, "material index inf,"},
+                                                  {1e30f, "material index 1e+30,"},
+                                                  {65536.4f, "material index 65536,"}}) {
+    write_exr(path("g.exr"), 2, 1, {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "material"},
+              {0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, value});
+    expect_error([&] { phongcl::load_gbuffer(path("g.exr")); }, "g.exr",
+                 "pixel (1, 0) has " + text);
+  }
+  // Below the limit but -Inf and NaN: background, as negative indices.
+  write_exr(path("g.exr"), 2, 1, {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "material"},
+            {0, 0, 0, 0, 0, 1, -inf, 0, 0, 0, 0, 0, 1, kNaN});
+  EXPECT_EQ(phongcl::load_gbuffer(path("g.exr")).material, (std::vector<int32_t>{-1, -1}));
+}
+
+// Renderers write tiled EXR files too: the same G-buffer, whole or by rows, and load_image.
+TEST_F(IoTest, TiledGBuffersAreRead) {
+  const phongcl::GBuffer g = sample_gbuffer(37, 45, true);
+  phongcl::save_gbuffer(g, path("lines.exr"));
+  const phongcl::Image lines = phongcl::load_image(path("lines.exr"));
+  OIIO::ImageSpec spec(g.width, g.height, int(lines.channels.size()), OIIO::TypeDesc::FLOAT);
+  spec.channelnames = lines.channels;
+  spec.alpha_channel = -1;
+  spec.tile_width = 16;
+  spec.tile_height = 8;
+  std::vector<float> pixels(lines.planes.size());
+  const std::size_t n = lines.pixel_count(), count = lines.channels.size();
+  for (std::size_t c = 0; c < count; ++c) {
+    for (std::size_t i = 0; i < n; ++i) pixels[i * count + c] = lines.plane(c)[i];
+  }
+  auto out = OIIO::ImageOutput::create(path("tiles.exr"));
+  ASSERT_TRUE(out && out->open(path("tiles.exr"), spec)) << OIIO::geterror();
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, pixels.data())) << out->geterror();
+  ASSERT_TRUE(out->close());
+  {
+    auto in = OIIO::ImageInput::open(path("tiles.exr"));
+    ASSERT_TRUE(in);
+    ASSERT_EQ(in->spec().tile_height, 8);  // really tiled
+  }
+  expect_same_gbuffer(phongcl::load_gbuffer(path("tiles.exr")), g);
+  for (const auto& [first, rows] :
+       std::vector<std::pair<int, int>>{{0, 45}, {3, 1}, {7, 10}, {8, 8}, {40, 5}}) {
+    expect_same_gbuffer(phongcl::load_gbuffer_rows(path("tiles.exr"), first, rows),
+                        g.rows(first, rows));
+  }
+  const phongcl::Image tiles = phongcl::load_image(path("tiles.exr"));
+  EXPECT_EQ(tiles.channels, lines.channels);
+  expect_same_planes(tiles.planes, lines.planes);
 }
 
 TEST_F(IoTest, GBufferBlenderMultilayer) {

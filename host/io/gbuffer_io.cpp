@@ -179,13 +179,12 @@ GBuffer load_gbuffer_rows(const std::string& path, int first_row, int row_count,
   gbuffer.width = main_spec.width;
   gbuffer.height = row_count;
   gbuffer.first_row = first_row;
-  // Every plane at its final size, read into in place: the G-buffer's memory is its planes
-  // and one strip of the file's pixels (detail::read_planes).
-  const std::size_t n = gbuffer.pixel_count();
+  // The planes grow as the file's rows are read into them: the G-buffer's memory is its
+  // planes and one strip of the file's pixels (detail::read_planes).
+  const std::size_t n = gbuffer.pixel_count(), n_width = std::size_t(gbuffer.width);
   std::vector<Source> sources;
   auto add = [&](int subimage, int channel, std::vector<float>& plane) {
-    plane.resize(n);
-    sources.push_back({subimage, channel, {plane.data()}});
+    sources.push_back({subimage, channel, {&plane}});
   };
   for (std::size_t axis = 0; axis < 3; ++axis) {
     std::vector<float>* p[3] = {&gbuffer.position_x, &gbuffer.position_y, &gbuffer.position_z};
@@ -194,8 +193,8 @@ GBuffer load_gbuffer_rows(const std::string& path, int first_row, int row_count,
     add(normal.subimage, normal.channel[axis], *nrm[axis]);
   }
   if (material_subimage >= 0) {
-    gbuffer.material.resize(n);
-    sources.push_back({material_subimage, material_channel, {nullptr, gbuffer.material.data()}});
+    sources.push_back(
+        {material_subimage, material_channel, {nullptr, &gbuffer.material, limits.max_materials}});
   }
   for (std::size_t k = 0; k < passes.size(); ++k) {
     GBuffer::ColourPass& planes = gbuffer.colour_passes[colour_passes[k]];
@@ -235,12 +234,18 @@ GBuffer load_gbuffer_rows(const std::string& path, int first_row, int row_count,
       if (sources[i].channel != sources[i - 1].channel) continue;
       // The same channel as the source before: read there as floats or as indices.
       const detail::PlaneTarget from = sources[i - 1].plane, to = sources[i].plane;
+      if (to.values) {
+        to.values->resize(n);
+      } else {
+        to.material_indices->resize(n);
+      }
       for (std::size_t k = 0; k < n; ++k) {
-        const float value = from.values ? from.values[k] : float(from.material_indices[k]);
+        const float value = from.values ? (*from.values)[k] : float((*from.material_indices)[k]);
         if (to.values) {
-          to.values[k] = value;
+          (*to.values)[k] = value;
         } else {
-          to.material_indices[k] = detail::material_index_from_float(value);
+          (*to.material_indices)[k] = detail::material_index(
+              value, to.material_limit, path, k % n_width, std::size_t(first_row) + k / n_width);
         }
       }
     }

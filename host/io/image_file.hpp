@@ -5,10 +5,8 @@
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
-#include <cmath>
 #include <cstdint>
 #include <functional>
-#include <limits>
 #include <memory>
 #include <phongcl/error.hpp>
 #include <phongcl/types.hpp>
@@ -36,28 +34,30 @@ std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const Limi
 // The specs of every subimage (the parts of a multi-part EXR), in file order.
 std::vector<OIIO::ImageSpec> subimage_specs(OIIO::ImageInput& input);
 
-// Material indices are stored as float: the nearest integer; non-finite and negative
-// values are background (-1).
-inline int32_t material_index_from_float(float value) {
-  if (!std::isfinite(value)) return -1;
-  const double rounded = std::nearbyint(double(value));
-  if (rounded < 0) return -1;
-  return int32_t(std::min(rounded, double(std::numeric_limits<int32_t>::max())));
-}
+// A material index as stored (a float, or an integer channel's value): the nearest
+// integer; NaN and negative values are background (-1). One at or past `limit` (the most
+// materials a scene may have, Limits::max_materials; +Inf too) can never name a material:
+// Error naming `path`, the pixel and the value.
+int32_t material_index(double value, std::size_t limit, const std::string& path, std::size_t x,
+                       std::size_t y);
 
-// Where read_planes puts one channel: width * height floats, or material indices.
+// Where read_planes puts one channel: floats, or material indices (by material_index, up
+// to material_limit). The vector grows as rows are read, to width * row_count values.
 struct PlaneTarget {
-  float* values = nullptr;
-  int32_t* material_indices = nullptr;  // converted by material_index_from_float
+  std::vector<float>* values = nullptr;
+  std::vector<int32_t>* material_indices = nullptr;
+  std::size_t material_limit = 0;
 };
 
 // Reads channels [begin, end) of rows [first_row, first_row + row_count) of a subimage's
-// data window into planes: planes[c - begin] receives width * row_count values,
-// row-major (the caller checks the rows: rows_within). The file is read in strips of
-// rows, so that besides the planes only one strip of pixels is held at a time; rows
-// outside the range are not decoded (but for the blocks of lines they share). Throws
-// Error naming `path` when the pixels cannot be read (a truncated or corrupt file) or the
-// image is deep or volumetric.
+// data window, scan lines or tiles, into planes: planes[c - begin] receives width *
+// row_count values, row-major (the caller checks the rows: rows_within). Integer channels
+// are read by value, others as float. The file is read in strips of rows, and the planes
+// grow strip by strip, so that a truncated file or one whose header claims more than it
+// holds makes it allocate little more than what was read; rows outside the range are not
+// decoded (but for the blocks of lines or tiles they share). Throws Error naming `path`
+// when the pixels cannot be read (a truncated or corrupt file), memory runs out, the
+// image is deep or volumetric, or its tiles are larger than 2^22 pixels.
 void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin, int end,
                  const std::vector<PlaneTarget>& planes, int first_row, int row_count);
 

@@ -1,12 +1,15 @@
 // Shaded images (docs/formats.md): float EXR, or 8-bit sRGB PNG/JPEG, through OpenImageIO.
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
+#include <new>
 #include <phongcl/error.hpp>
 #include <phongcl/io.hpp>
 #include <string>
@@ -37,15 +40,20 @@ void check_shape(const Image& image, const std::string& path) {
   }
 }
 
-// Creates, opens, fills and closes an OpenImageIO output; `data` is interleaved, `format` its
-// type. `path` (the final name) is what error messages name, `temp` is what is written.
-void write_oiio(const std::string& path, const std::string& temp, const OIIO::ImageSpec& spec,
-                OIIO::TypeDesc format, const void* data) {
-  auto out = OIIO::ImageOutput::create(temp);
+// Encodes an 8-bit image into memory with OpenImageIO, for write_bytes to write. The PNG
+// writer reports no failed write and libjpeg's calls exit(1) on one; in memory no write
+// fails, and write_bytes checks each of the file's. `path` names the format and the errors.
+std::vector<unsigned char> encode_8bit(const std::string& path, const OIIO::ImageSpec& spec,
+                                       const void* data) {
+  auto out = OIIO::ImageOutput::create(path);
   if (!out) throw Error(path + ": cannot write (" + detail::one_line(OIIO::geterror()) + ")");
-  if (!out->open(temp, spec) || !out->write_image(format, data) || !out->close()) {
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput memory(bytes);
+  if (!out->set_ioproxy(&memory) || !out->open(path, spec) ||
+      !out->write_image(OIIO::TypeDesc::UINT8, data) || !out->close()) {
     throw Error(path + ": cannot write (" + detail::one_line(out->geterror()) + ")");
   }
+  return bytes;
 }
 
 // IEC 61966-2-1 sRGB encoding (linear segment below 0.0031308, not a plain gamma 2.2).
@@ -76,8 +84,10 @@ void write_8bit(const Image& image, const std::string& path, float exposure) {
   }
   OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
   spec.attribute("oiio:ColorSpace", "sRGB");  // tags the file (PNG sRGB chunk) as what it is
+  detail::require_output_directory(path);     // before the encoding's time and memory
+  const std::vector<unsigned char> bytes = encode_8bit(path, spec, pixels.data());
   detail::write_atomically(path, [&](const std::string& temp) {
-    write_oiio(path, temp, spec, OIIO::TypeDesc::UINT8, pixels.data());
+    detail::write_bytes(path, temp, bytes.data(), bytes.size());
   });
 }
 
@@ -124,6 +134,89 @@ int strip_rows(std::size_t width, std::size_t channels) {
   return int(std::clamp<std::size_t>(rows, 32, 256));
 }
 
+int32_t material_index(double value, std::size_t limit, const std::string& path, std::size_t x,
+                       std::size_t y) {
+  if (std::isnan(value)) return -1;
+  const double rounded = std::nearbyint(value);
+  if (rounded < 0) return -1;
+  if (rounded >= double(limit)) {
+    // The value as stored: whole numbers in full, others in %g (never 300 digits).
+    char text[32];
+    if (rounded < 0x1p53) {
+      std::snprintf(text, sizeof text, "%.0f", rounded);
+    } else {
+      std::snprintf(text, sizeof text, "%g", value);
+    }
+    throw Error(path + ": pixel (" + std::to_string(x) + ", " + std::to_string(y) +
+                ") has material index " + text + ", past the " + std::to_string(limit) +
+                " materials a scene may have (max materials)");
+  }
+  return int32_t(rounded);
+}
+
+namespace {
+
+// v.resize(n), the capacity growing at least twofold up to `final_size`, so that planes
+// filled strip by strip are copied little; running out of memory is an Error naming `path`.
+template <class T>
+void grow(std::vector<T>& v, std::size_t n, std::size_t final_size, const std::string& path) {
+  try {
+    if (n > v.capacity()) v.reserve(std::min(final_size, std::max(n, 2 * v.capacity())));
+    v.resize(n);
+  } catch (const std::bad_alloc&) {
+    throw Error(path + ": out of memory reading its pixels (" +
+                std::to_string(std::max(n, final_size) * sizeof(T)) + " bytes asked for)");
+  }
+}
+
+// read_planes for channels [begin, end), all read as `type` (T: float or uint32_t).
+template <class T>
+void read_run(OIIO::ImageInput& input, const std::string& path, const OIIO::ImageSpec& spec,
+              int subimage, int begin, int end, const PlaneTarget* planes, int first_row,
+              int row_count, OIIO::TypeDesc type) {
+  const std::size_t width = std::size_t(spec.width);
+  const std::size_t count = std::size_t(end - begin);
+  const std::size_t final_size = width * std::size_t(row_count);
+  // Tiles are read in whole rows of tiles (OpenImageIO's read_tiles wants them aligned).
+  const bool tiled = spec.tile_width > 0 && spec.tile_height > 0;
+  const int block = tiled ? spec.tile_height : 1;
+  const int strip_height = std::max(1, std::min(strip_rows(width, count), row_count));
+  std::vector<T> strip;
+  for (int first = 0; first < row_count; first += strip_height) {
+    const int rows = std::min(strip_height, row_count - first);
+    const int y = first_row + first;  // in the data window
+    const int y_begin = y / block * block;
+    const int y_end = std::min(spec.height, (y + rows + block - 1) / block * block);
+    const std::size_t strip_size = width * count * std::size_t(y_end - y_begin);
+    grow(strip, strip_size, strip_size, path);
+    const bool read =
+        tiled ? input.read_tiles(subimage, 0, spec.x, spec.x + spec.width, spec.y + y_begin,
+                                 spec.y + y_end, spec.z, spec.z + 1, begin, end, type, strip.data())
+              : input.read_scanlines(subimage, 0, spec.y + y_begin, spec.y + y_end, 0, begin, end,
+                                     type, strip.data());
+    if (!read) throw Error(path + ": cannot read pixels (" + one_line(input.geterror()) + ")");
+    const T* pixel = strip.data() + std::size_t(y - y_begin) * width * count;
+    const std::size_t offset = std::size_t(first) * width;
+    const std::size_t pixels = std::size_t(rows) * width;
+    for (std::size_t c = 0; c < count; ++c) {
+      if (std::vector<float>* plane = planes[c].values) {
+        grow(*plane, offset + pixels, final_size, path);
+        for (std::size_t i = 0; i < pixels; ++i) (*plane)[offset + i] = float(pixel[i * count + c]);
+      } else {
+        std::vector<int32_t>& indices = *planes[c].material_indices;
+        grow(indices, offset + pixels, final_size, path);
+        for (std::size_t i = 0; i < pixels; ++i) {
+          indices[offset + i] =
+              material_index(double(pixel[i * count + c]), planes[c].material_limit, path,
+                             i % width, std::size_t(y) + i / width);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage, int begin, int end,
                  const std::vector<PlaneTarget>& planes, int first_row, int row_count) {
   const OIIO::ImageSpec spec = input.spec(subimage, 0);
@@ -133,34 +226,37 @@ void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage,
       first_row + row_count > spec.height) {
     throw Error(path + ": invalid image size or channel or row range");
   }
-  const std::size_t width = std::size_t(spec.width);
-  const std::size_t count = std::size_t(end - begin);
+  // A row of tiles is read at once: a tile may not hold more than a strip's worth of pixels.
+  if (spec.tile_width > 0 && spec.tile_height > 0 &&
+      std::uint64_t(spec.tile_width) * std::uint64_t(spec.tile_height) > (std::uint64_t(1) << 22)) {
+    throw Error(path + ": tiles of " + std::to_string(spec.tile_width) + " x " +
+                std::to_string(spec.tile_height) +
+                " pixels are not supported (at most 4194304 pixels)");
+  }
   // The byte counts too, so that OpenImageIO's own arithmetic on them cannot overflow.
-  const std::size_t n =
-      checked_multiply(width, std::size_t(spec.height), path, "the pixel data size");
-  checked_multiply(checked_multiply(n, count, path, "the pixel data size"), sizeof(float), path,
-                   "the pixel data size");
-  const int strip_height = std::max(1, std::min(strip_rows(width, count), row_count));
-  std::vector<float> strip(width * count * std::size_t(strip_height));
-  for (int first = 0; first < row_count; first += strip_height) {
-    const int rows = std::min(strip_height, row_count - first);
-    const int y = spec.y + first_row + first;
-    if (!input.read_scanlines(subimage, 0, y, y + rows, 0, begin, end, OIIO::TypeDesc::FLOAT,
-                              strip.data())) {
-      throw Error(path + ": cannot read pixels (" + one_line(input.geterror()) + ")");
+  const std::size_t n = checked_multiply(std::size_t(spec.width), std::size_t(spec.height), path,
+                                         "the pixel data size");
+  checked_multiply(checked_multiply(n, std::size_t(end - begin), path, "the pixel data size"),
+                   sizeof(float), path, "the pixel data size");
+  // Runs of channels alike: 32-bit integer channels (OpenEXR's UINT) by value, where
+  // OpenImageIO would scale them to [0, 1]; the others as float (8- and 16-bit PNG
+  // channels so scaled, as they mean).
+  const auto integer = [&](int c) {
+    const OIIO::TypeDesc format = spec.channelformat(c);
+    return format.basetype == OIIO::TypeDesc::UINT32 || format.basetype == OIIO::TypeDesc::INT32;
+  };
+  for (int run = begin; run < end;) {
+    int run_end = run + 1;
+    while (run_end < end && integer(run_end) == integer(run)) ++run_end;
+    const PlaneTarget* targets = planes.data() + (run - begin);
+    if (integer(run)) {
+      read_run<std::uint32_t>(input, path, spec, subimage, run, run_end, targets, first_row,
+                              row_count, OIIO::TypeDesc::UINT32);
+    } else {
+      read_run<float>(input, path, spec, subimage, run, run_end, targets, first_row, row_count,
+                      OIIO::TypeDesc::FLOAT);
     }
-    const std::size_t offset = std::size_t(first) * width;
-    const std::size_t pixels = std::size_t(rows) * width;
-    for (std::size_t c = 0; c < count; ++c) {
-      if (float* plane = planes[c].values) {
-        for (std::size_t i = 0; i < pixels; ++i) plane[offset + i] = strip[i * count + c];
-      } else {
-        int32_t* indices = planes[c].material_indices;
-        for (std::size_t i = 0; i < pixels; ++i) {
-          indices[offset + i] = material_index_from_float(strip[i * count + c]);
-        }
-      }
-    }
+    run = run_end;
   }
 }
 
@@ -240,18 +336,30 @@ void save_image(const Image& image, const std::string& path, const SaveOptions& 
   throw Error(path + ": unsupported output format (use .exr, .png or .jpg)");
 }
 
-Image load_image(const std::string& path) {
-  auto input = detail::open_image(path, Limits{});
+Image load_image(const std::string& path, const Limits& limits) {
+  auto input = detail::open_image(path, limits);
   const OIIO::ImageSpec& spec = input->spec();
+  detail::check_image_size(spec.width, spec.height, path, limits);
+  // Each channel into a plane of its own, grown as it is read, then one after another.
+  std::vector<std::vector<float>> channels(std::size_t(spec.nchannels));
+  std::vector<detail::PlaneTarget> planes;
+  for (std::vector<float>& channel : channels) planes.push_back({&channel});
+  detail::read_planes(*input, path, 0, 0, spec.nchannels, planes, 0, spec.height);
   Image image;
   image.width = spec.width;
   image.height = spec.height;
   image.channels = spec.channelnames;
-  image.planes.resize(detail::checked_multiply(image.pixel_count(), image.channels.size(), path,
-                                               "the pixel data size"));
-  std::vector<detail::PlaneTarget> planes;
-  for (std::size_t c = 0; c < image.channels.size(); ++c) planes.push_back({image.plane(c)});
-  detail::read_planes(*input, path, 0, 0, spec.nchannels, planes, 0, spec.height);
+  try {
+    image.planes.reserve(image.pixel_count() * channels.size());
+  } catch (const std::bad_alloc&) {
+    throw Error(path + ": out of memory (" +
+                std::to_string(image.pixel_count() * channels.size() * sizeof(float)) +
+                " bytes asked for)");
+  }
+  for (std::vector<float>& channel : channels) {
+    image.planes.insert(image.planes.end(), channel.begin(), channel.end());
+    std::vector<float>().swap(channel);
+  }
   return image;
 }
 

@@ -49,6 +49,17 @@ struct SaveOptions {
 // temporary name and renamed into place, so no half-written output is left.
 PHONGCL_API void save_image(const Image& image, const std::string& path,
                             const SaveOptions& options = {});
-PHONGCL_API Image load_image(const std::string& path);  // EXR, for tests and comparisons
+// An image file (EXR, PNG...), every channel as float, for tests and comparisons; refused
+// beyond `limits` (max width, height and pixels) from its header.
+PHONGCL_API Image load_image(const std::string& path, const Limits& limits = {});
+
+// The temporary files that save_image, save_gbuffer and save_scene write beside an output
+// ("<stem>.tmp-<pid>-<n><ext>", renamed into place when complete) outlive a process that
+// ends while writing. This removes those beside `outputs` that belong to a process that is
+// gone and that no process holds locked, or else (`this_process`) this process's own, for
+// a program about to end on a signal (not async-signal-safe: call it from a thread that
+// waits for the signal). Other files are never touched. Returns how many it removed.
+PHONGCL_API std::size_t remove_temporaries(const std::vector<std::string>& outputs,
+                                           bool this_process = false);
 
 }  // namespace phongcl
