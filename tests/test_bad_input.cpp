@@ -360,6 +360,22 @@ TEST_F(BadInput, NullNumber) {
                  "background[1] must be a number (got null");
 }
 
+// A 100,000-digit number or bytes that are not UTF-8 are not echoed in full (a terminal
+// would show the bytes or scroll through the digits).
+TEST_F(BadInput, EchoedBytesAndNumbersAreCapped) {
+  write_text("long.json", "{\"observer\": [1" + std::string(100000, '0') + ", 0, 0]}");
+  const ToolResult result = run_tool(render(path("g.exr"), path("long.json")), capture_);
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_LT(result.err.size(), 1200u) << result.err.size();
+  EXPECT_NE(result.err.find("long.json"), std::string::npos) << result.err;
+  write_text("bytes.json", "{\"observer\xff\x1b[2J\": [0, 0, 0]}");
+  const ToolResult bytes = run_tool(render(path("g.exr"), path("bytes.json")), capture_);
+  EXPECT_EQ(bytes.exit_code, 1);
+  EXPECT_NE(bytes.err.find("bytes.json"), std::string::npos) << bytes.err;
+  EXPECT_EQ(bytes.err.find('\x1b'), std::string::npos) << bytes.err;
+  EXPECT_EQ(bytes.err.find('\xff'), std::string::npos) << bytes.err;
+}
+
 TEST_F(BadInput, SceneBeyondMaxLights) {
   expect_refused(render(path("g.exr"), path("s.json")) + " --max-lights 0", "s.json",
                  "lights: 1 is more than the limit of 0 (max lights)");
@@ -404,6 +420,38 @@ TEST_F(BadInput, OutputEqualToTheScene) {
 TEST_F(BadInput, OutputEqualToAnInputSpelledDifferently) {
   expect_refused(render(path("g.exr"), path("s.json"), "./sub/../g.exr"), "g.exr",
                  "the output path is also an input");
+}
+
+// "The same file" is the same file on disk: through a symbolic or a hard link too.
+TEST_F(BadInput, OutputThatIsALinkToAnInput) {
+  fs::create_symlink(path("s.json"), path("link.exr"));
+  expect_refused(render(path("g.exr"), path("s.json"), "link.exr"), "link.exr",
+                 "the output path is also an input (" + path("s.json") + ")");
+  fs::create_hard_link(path("g.exr"), path("hard.exr"));
+  expect_refused(render(path("g.exr"), path("s.json"), "hard.exr"), "hard.exr",
+                 "the output path is also an input (" + path("g.exr") + ")");
+}
+
+// A derived output, the heat map <out>.lightcount.png, is an output too.
+TEST_F(BadInput, HeatMapThatIsAnInput) {
+  fs::copy_file(path("g.exr"), path("o.exr.lightcount.png"));
+  expect_refused(
+      render(path("o.exr.lightcount.png"), path("s.json"), "o.exr") + " --aov lightcount",
+      "o.exr.lightcount.png", "the output path is also an input");
+  fs::copy_file(path("s.json"), path("p.exr.lightcount.png"));
+  expect_refused(render(path("g.exr"), path("p.exr.lightcount.png"), "p.exr") + " --aov all",
+                 "p.exr.lightcount.png", "the output path is also an input");
+}
+
+// Every output against every frame's inputs, before any frame is written: frame 1's output
+// g_11.exr is frame 11's G-buffer.
+TEST_F(BadInput, FrameOutputThatIsAnotherFramesInput) {
+  for (int frame = 1; frame <= 11; ++frame) {
+    fs::copy_file(path("g.exr"), path("g_" + std::to_string(frame) + ".exr"));
+  }
+  expect_refused("render --gbuffer " + path("g_%d.exr") + " --scene " + path("s.json") + " --out " +
+                     path("g_1%d.exr") + " --frames 1-11",
+                 "g_11.exr", "the output path is also an input (" + path("g_11.exr") + ")");
 }
 
 TEST_F(BadInput, UnsupportedOutputFormat) {

@@ -1,17 +1,26 @@
 // The phongcl command-line tool (docs/cli.md): demo, render, bench, info.
+#include <pthread.h>
+#include <signal.h>
+#include <sys/stat.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
+#include <mutex>
+#include <new>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <phongcl/phongcl.hpp>
 #include <phongcl/testing/measure.hpp>
 #include <phongcl/testing/stress.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "mpi_render.hpp"
@@ -19,16 +28,93 @@
 
 namespace {
 
-// Refuses an output path that names one of the inputs: inputs are never overwritten.
-void check_output_is_not_input(const std::string& out, const std::vector<std::string>& inputs) {
-  namespace fs = std::filesystem;
+namespace fs = std::filesystem;
+
+// Refuses to run when an output (derived ones, such as the heat map, included) is one of the
+// inputs of any frame: the same file on disk, through a link or another spelling of its
+// path, or for an output not there yet the same normalized path. Inputs are never
+// overwritten, and nothing is written before this check.
+void check_outputs_are_not_inputs(const std::vector<std::string>& outputs,
+                                  const std::vector<std::string>& inputs) {
+  std::map<std::pair<dev_t, ino_t>, std::string> input_files;
+  std::map<fs::path, std::string> input_paths;
   std::error_code ignored;
-  const fs::path out_path = fs::weakly_canonical(out, ignored);
   for (const std::string& input : inputs) {
-    if (fs::weakly_canonical(input, ignored) == out_path) {
-      throw phongcl::Error(out + ": the output path is also an input; refusing to overwrite it");
+    struct stat file {};
+    if (::stat(input.c_str(), &file) == 0)
+      input_files.emplace(std::pair(file.st_dev, file.st_ino), input);
+    input_paths.emplace(fs::weakly_canonical(input, ignored), input);
+  }
+  for (const std::string& output : outputs) {
+    struct stat file {};
+    auto same = input_files.end();
+    if (::stat(output.c_str(), &file) == 0) same = input_files.find({file.st_dev, file.st_ino});
+    const auto spelled = input_paths.find(fs::weakly_canonical(output, ignored));
+    const std::string* input = same != input_files.end()      ? &same->second
+                               : spelled != input_paths.end() ? &spelled->second
+                                                              : nullptr;
+    if (input) {
+      throw phongcl::Error(output + ": the output path is also an input (" + *input +
+                           "); refusing to overwrite it");
     }
   }
+}
+
+// This run's outputs, whose temporaries the signal thread removes.
+std::mutex outputs_mutex;
+std::vector<std::string> run_outputs;
+
+// Before anything is written: refuses outputs that are inputs, hands the outputs to the
+// signal thread, and removes the temporaries of them that runs ended by SIGKILL (or a
+// crash) left behind.
+void prepare_outputs(const std::vector<std::string>& outputs,
+                     const std::vector<std::string>& inputs) {
+  check_outputs_are_not_inputs(outputs, inputs);
+  std::lock_guard<std::mutex> lock(outputs_mutex);
+  run_outputs = outputs;
+  phongcl::remove_temporaries(run_outputs);
+}
+
+// SIGINT, SIGTERM and SIGHUP (those not ignored, as nohup ignores SIGHUP) are blocked in
+// every thread, this one first, before any other starts, and taken by one thread, which
+// removes this process's temporaries beside the outputs and then ends the process by the
+// same signal (exit status 128 + its number, as without it).
+void end_on_signals_without_temporaries() {
+  sigset_t signals;
+  sigemptyset(&signals);
+  for (const int signal : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction action {};
+    if (::sigaction(signal, nullptr, &action) == 0 && action.sa_handler != SIG_IGN) {
+      sigaddset(&signals, signal);
+    }
+  }
+  ::pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  std::thread([signals] {
+    int signal = 0;
+    while (::sigwait(&signals, &signal) != 0) {
+    }
+    {
+      std::lock_guard<std::mutex> lock(outputs_mutex);
+      phongcl::remove_temporaries(run_outputs, true);
+    }
+    std::signal(signal, SIG_DFL);
+    sigset_t one;
+    sigemptyset(&one);
+    sigaddset(&one, signal);
+    ::pthread_sigmask(SIG_UNBLOCK, &one, nullptr);
+    std::raise(signal);
+  }).detach();
+}
+
+// The paths of `pattern` for every frame of `frames`, or `pattern` itself without frames.
+std::vector<std::string> frame_paths(const std::string& pattern,
+                                     std::optional<std::pair<int, int>> frames) {
+  if (!frames) return {pattern};
+  std::vector<std::string> paths;
+  for (int frame = frames->first; frame <= frames->second; ++frame) {
+    paths.push_back(phongcl::frame_path(pattern, frame));
+  }
+  return paths;
 }
 
 // Resource limits on the input files (docs/hardening.md); the defaults are the library's.
@@ -88,6 +174,8 @@ void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double s
   std::fprintf(stderr, "\n");
 }
 
+std::string light_count_heat_map_path(const std::string& out) { return out + ".lightcount.png"; }
+
 // Writes <out>.lightcount.png: the "lightcount" channel as a heat map from black (no
 // light) through red and yellow to white (the most lights of any tile).
 void save_light_count_heat_map(const phongcl::Image& image, const std::string& out) {
@@ -105,10 +193,10 @@ void save_light_count_heat_map(const phongcl::Image& image, const std::string& o
     heat.plane(1)[i] = std::clamp(3 * t - 1, 0.0f, 1.0f);
     heat.plane(2)[i] = std::clamp(3 * t - 2, 0.0f, 1.0f);
   }
-  phongcl::save_image(heat, out + ".lightcount.png");
-  std::printf(
-      "wrote %s.lightcount.png (lights per tile: black 0, red %.0f, yellow %.0f, white %.0f)\n",
-      out.c_str(), double(most) / 3, 2 * double(most) / 3, double(most));
+  const std::string path = light_count_heat_map_path(out);
+  phongcl::save_image(heat, path);
+  std::printf("wrote %s (lights per tile: black 0, red %.0f, yellow %.0f, white %.0f)\n",
+              path.c_str(), double(most) / 3, 2 * double(most) / 3, double(most));
 }
 
 bool has_extension(const std::string& path, const std::string& extension) {
@@ -257,6 +345,7 @@ void print_info() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  end_on_signals_without_temporaries();  // before any thread starts
   // Under mpirun every rank runs this; an error every rank meets alike is printed by
   // rank 0 alone.
   phongcl::tool::MpiJob mpi(argc, argv);
@@ -385,8 +474,12 @@ int main(int argc, char** argv) {
     for (std::size_t c = 0; c < commands.size(); ++c) {
       names += (c == 0 ? "" : c + 1 == commands.size() ? " or " : ", ") + commands[c]->get_name();
     }
-    std::cerr << "phongcl: unknown command '" << argv[1] << "' (expected " << names
-              << "; see phongcl --help)\n";
+    // Through Error, which caps what it echoes (docs/hardening.md), as every message.
+    std::cerr << "phongcl: "
+              << phongcl::Error("unknown command '" + std::string(argv[1]) + "' (expected " +
+                                names + "; see phongcl --help)")
+                     .what()
+              << "\n";
     return 1;
   }
   try {
@@ -396,9 +489,11 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& version) {
     return app.exit(version);
   } catch (const CLI::ParseError& error) {
-    std::cerr << "phongcl: " << error.what()
-              << " (see phongcl " + std::string(argc >= 2 && argv[1][0] != '-' ? argv[1] : "") +
-                     " --help)\n";
+    std::cerr << "phongcl: "
+              << phongcl::Error(error.what() + std::string(" (see phongcl ") +
+                                (argc >= 2 && argv[1][0] != '-' ? argv[1] : "") + " --help)")
+                     .what()
+              << "\n";
     return 1;
   }
   if (app.get_subcommands().empty()) {  // bare 'phongcl': what it can do
@@ -425,6 +520,11 @@ int main(int argc, char** argv) {
           demo_light_type.empty()
               ? phongcl::make_demo()
               : phongcl::make_light_demo(phongcl::parse_light_type(demo_light_type));
+      std::vector<std::string> outputs = {demo_out};
+      for (const std::string* out : {&demo_gbuffer_out, &demo_scene_out}) {
+        if (!out->empty()) outputs.push_back(*out);
+      }
+      prepare_outputs(outputs, {});
       phongcl::Context context = open_context(device);
       phongcl::save_image(context.shade(input.gbuffer, input.scene, mode), demo_out, save_options);
       std::printf("wrote %s\n", demo_out.c_str());
@@ -452,9 +552,21 @@ int main(int argc, char** argv) {
       if (split_frame && !frames.empty()) {
         throw phongcl::Error("render: give --frames or --split-frame, not both");
       }
+      // Every output and input of every frame, checked once before anything is written.
+      std::optional<std::pair<int, int>> frame_range;
+      if (!frames.empty()) frame_range = phongcl::parse_frame_range(frames);
+      std::vector<std::string> outputs = frame_paths(render_out, frame_range);
+      if (options.light_count_aov) {
+        for (std::size_t i = 0, n = outputs.size(); i < n; ++i) {
+          outputs.push_back(light_count_heat_map_path(outputs[i]));
+        }
+      }
+      std::vector<std::string> inputs = frame_paths(gbuffer_path, frame_range);
+      for (std::string& scene : frame_paths(scene_path, frame_range))
+        inputs.push_back(std::move(scene));
+      prepare_outputs(outputs, inputs);
       phongcl::DeviceGroup devices = open_device_group(device, device_list);
       if (mpi.active() && split_frame) {
-        check_output_is_not_input(render_out, {gbuffer_path, scene_path});
         return phongcl::tool::render_split_frame_over_ranks(
             mpi, devices, gbuffer_path, scene_path, render_out, options, save_options, limits,
             [&](const phongcl::Image& image) {
@@ -466,7 +578,7 @@ int main(int argc, char** argv) {
         sequence.gbuffer_pattern = gbuffer_path;
         sequence.scene_pattern = scene_path;
         sequence.out_pattern = render_out;
-        std::tie(sequence.first_frame, sequence.last_frame) = phongcl::parse_frame_range(frames);
+        std::tie(sequence.first_frame, sequence.last_frame) = *frame_range;
         sequence.shade = options;
         sequence.save = save_options;
         sequence.limits = limits;
@@ -481,11 +593,6 @@ int main(int argc, char** argv) {
             print_stats(frame_stats, -1, -1);
           }
         };
-        for (int frame = sequence.first_frame; frame <= sequence.last_frame; ++frame) {
-          check_output_is_not_input(
-              phongcl::frame_path(render_out, frame),
-              {phongcl::frame_path(gbuffer_path, frame), phongcl::frame_path(scene_path, frame)});
-        }
         if (mpi.active()) {
           sequence.progress = nullptr;  // ranks share the terminal
           return phongcl::tool::render_frames_over_ranks(mpi, devices, sequence);
@@ -495,7 +602,6 @@ int main(int argc, char** argv) {
                     render_out.c_str());
         return 0;
       }
-      check_output_is_not_input(render_out, {gbuffer_path, scene_path});
       const Clock::time_point load_start = Clock::now();
       const phongcl::Scene scene = phongcl::load_scene(scene_path, limits);
       // An EXR is read, shaded and written band by band (neither the G-buffer nor the
@@ -553,6 +659,9 @@ int main(int argc, char** argv) {
     }
   } catch (const phongcl::Error& error) {
     if (mpi.rank() == 0) std::cerr << "phongcl: " << error.what() << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "phongcl: out of memory\n";
     return 1;
   } catch (const std::exception& error) {
     std::cerr << "phongcl: unexpected error: " << error.what() << "\n";
