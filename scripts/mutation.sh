@@ -52,12 +52,12 @@ mutations=(
   "negative colour-pass values not background|kernels/phong.cl|geometry &= isfinite(factors[c]) & (factors[c] >= 0);|geometry &= isfinite(factors[c]);|"
   "error measure with a floor of 1e-3 instead of 1e-6|host/shading/compare.cpp|const double floor = 1e-6 * largest;|const double floor = 1e-3 * largest;|"
   "banded EXR output repeats its second band|host/shading/shade_to_exr.cpp|const int following = first_row + band_rows;|const int following = band_rows;|ShadeToExr.*"
-  "a band of a G-buffer file read from the top|host/io/image_io.cpp|const int y = spec.y + first_row + first;|const int y = spec.y + first;|IoTest.*"
+  "a band of a G-buffer file read from the top|host/io/image_io.cpp|const int y = first_row + first;|const int y = first;|IoTest.*"
   # The host beyond the model (docs/hardening.md, mutation testing): G-buffer files as
   # renderers write them, the scene reader's nesting, tolerance skips, sequences, bands and
   # the tool. Each filter is the tests that catch it.
-  "G-buffer channels read in the file's own format (half as float bits)|host/io/image_io.cpp|if (!input.read_scanlines(subimage, 0, y, y + rows, 0, begin, end, OIIO::TypeDesc::FLOAT,|if (!input.read_scanlines(subimage, 0, y, y + rows, 0, begin, end, spec.format,|RendererFiles.HalfChannels*"
-  "data window read from row 0 of the file|host/io/image_io.cpp|const int y = spec.y + first_row + first;|const int y = first_row + first;|RendererFiles.ADataWindow*"
+  "G-buffer channels read in the file's own format (half as float bits)|host/io/image_io.cpp|type, strip.data());|spec.format, strip.data());|RendererFiles.HalfChannels*"
+  "data window read from row 0 of the file|host/io/image_io.cpp|spec.y + y_begin, spec.y + y_end, 0, begin, end,|y_begin, y_end, 0, begin, end,|RendererFiles.ADataWindow*"
   "G-buffer width from the display window|host/io/gbuffer_io.cpp|gbuffer.width = main_spec.width;|gbuffer.width = main_spec.full_width;|RendererFiles.ADataWindow*"
   "G-buffer rows from the display window|host/io/gbuffer_io.cpp|row_count = detail::rows_within(path, first_row, row_count, main_spec.height);|row_count = detail::rows_within(path, first_row, row_count, main_spec.full_height);|RendererFiles.ADataWindow*"
   "gbuffer_size from the display window|host/io/gbuffer_io.cpp|return {spec.width, spec.height};|return {spec.full_width, spec.full_height};|RendererFiles.ADataWindow*:RendererFiles.ABorderRender*"
@@ -76,7 +76,7 @@ mutations=(
   "bands' evaluated pairs not summed|host/shading/band_stats.hpp|total.pairs_evaluated += band.pairs_evaluated;|total.pairs_evaluated = band.pairs_evaluated;|BandStats.*"
   "a device group's statistics not reset per shade|host/shading/device_group.cpp|if (options.stats != nullptr) *options.stats = ShadeStats{};||BandStats.ADeviceGroup*"
   "banded output from a file reads no colour passes|host/shading/shade_to_exr.cpp|const std::vector<std::string> passes = colour_passes_used(scene);|const std::vector<std::string> passes;|RendererFiles.ABorderRender*"
-  "tool: output checked against the inputs of the first frame only|tools/phongcl.cpp|for (int frame = sequence.first_frame; frame <= sequence.last_frame; ++frame) {|for (int frame = sequence.first_frame; frame <= sequence.first_frame; ++frame) {|ToolFrames.AnOutput*"
+  "tool: output checked against the inputs of the first frame only|tools/phongcl.cpp|for (int frame = frames->first; frame <= frames->second; ++frame) {|for (int frame = frames->first; frame <= frames->first; ++frame) {|ToolFrames.AnOutput*"
   "tool: frames read without the limit options|tools/phongcl.cpp|sequence.limits = limits;|sequence.limits = phongcl::Limits{};|ToolFrames.TheLimits*"
   "tool: render without its --tolerance|tools/phongcl.cpp|options.tolerance = tolerance;|options.tolerance = 0;|ToolFrames.EveryFrame*"
   "scene keys given twice let through|host/io/scene_io.cpp|if (seen(index)) problem =|if (false && seen(index)) problem =|IoTest.Scene*"
