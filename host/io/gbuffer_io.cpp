@@ -117,6 +117,10 @@ GBuffer load_gbuffer(const std::string& path, const Limits& limits,
   return load_gbuffer_rows(path, 0, -1, limits, colour_passes);
 }
 
+GBuffer load_gbuffer(const std::string& path, const Scene& scene, const Limits& limits) {
+  return load_gbuffer(path, limits, colour_passes_used(scene));
+}
+
 GBuffer load_gbuffer_rows(const std::string& path, int first_row, int row_count,
                           const Limits& limits, const std::vector<std::string>& colour_passes) {
   auto input =

@@ -25,6 +25,10 @@ PHONGCL_API void save_scene(const Scene& scene, const std::string& path);
 // from its header, before any pixel is read.
 PHONGCL_API GBuffer load_gbuffer(const std::string& path, const Limits& limits = {},
                                  const std::vector<std::string>& colour_passes = {});
+// The same with the colour passes the scene's materials name (colour_passes_used(scene)):
+// what shading the file with that scene needs.
+PHONGCL_API GBuffer load_gbuffer(const std::string& path, const Scene& scene,
+                                 const Limits& limits = {});
 // Rows [first_row, first_row + row_count) of a G-buffer file only (row_count < 0: to the
 // last row): the other rows are not decoded, but for the blocks of lines they share with
 // these (16 rows for zip). For several processes that each shade a band of one large frame.

@@ -2,7 +2,7 @@
 //
 //   phongcl::Context ctx;                                   // default device
 //   phongcl::Scene   scene = phongcl::load_scene("scene.json");
-//   phongcl::GBuffer gbuf  = phongcl::load_gbuffer("gbuffer.exr");
+//   phongcl::GBuffer gbuf  = phongcl::load_gbuffer("gbuffer.exr", scene);  // its colour passes
 //   phongcl::Image   img   = ctx.shade(gbuf, scene);        // Mode::precise
 //   phongcl::save_image(img, "out.exr");
 #pragma once
