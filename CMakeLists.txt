@@ -170,6 +170,8 @@ if(PHONGCL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+# The Python module (an option there: PHONGCL_PYTHON).
+add_subdirectory(python)
 if(PHONGCL_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()

@@ -10,6 +10,8 @@ packages=(
   googletest libgtest-dev libbenchmark-dev     # tests and benchmarks
   libhalide14-0-dev                            # the Halide peer in the benchmarks
   python3-matplotlib                           # the benchmark's time-against-error plot
+  python3-dev pybind11-dev                     # the Python module phongcl
+  python3-numpy python3-pytest                 # its arrays and its tests
   clang-14 libclang-rt-14-dev oclgrind         # fuzzing (libFuzzer), kernel checking
   debootstrap                                  # CI's fresh-machine stage
   openmpi-bin libopenmpi-dev                   # several machines: mpirun -n N phongcl render
