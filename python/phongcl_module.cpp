@@ -429,8 +429,9 @@ PYBIND11_MODULE(_phongcl, m) {
       "phongcl: Phong deferred shading of G-buffers with OpenCL, from numpy arrays "
       "(docs/python.md).";
 
-  py::register_exception<phongcl::Error>(m, "Error", PyExc_RuntimeError).doc() =
-      "Every problem phongcl reports: the library's one-line message (a RuntimeError).";
+  py::object error = py::register_exception<phongcl::Error>(m, "Error", PyExc_RuntimeError);
+  error.doc() = "Every problem phongcl reports: the library's one-line message (a RuntimeError).";
+  error.attr("__module__") = "phongcl";  // tracebacks say phongcl.Error
 
   py::class_<phongcl::Image>(m, "_Image", "The library's image behind a shaded array.");
   py::object result = shade_result_type();

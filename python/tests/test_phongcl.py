@@ -144,7 +144,7 @@ def test_blender_style_flipped_rgba_buffers(context, scene, arrays):
     (lambda a: a.update(normals=a["normals"].astype(np.complex64)), r"^normals: dtype complex64 is not a real number type$"),
     (lambda a: a.update(positions=np.full((24, 40, 3), "1")), r"^positions: dtype <U1 is not a real number type$"),
     (lambda a: a.update(material=a["material"] > 0), r"^material: dtype bool is not a real number type$"),
-    (lambda a: a.update(positions=[[1, 2], [3]]), r""),  # ragged: numpy refuses it
+    (lambda a: a.update(positions=[[1, 2], [3]]), None),  # ragged: numpy's ValueError
 ])
 def test_bad_arrays_are_refused_before_shading(arrays, change, message):
     change(arrays)
@@ -326,3 +326,27 @@ def test_the_installed_package_imports(tmp_path):
                           text=True)
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith(str(tmp_path)) and int(done.stdout.split()[-1]) >= 1
+
+
+def test_the_docs_programs_run_as_written(tmp_path):
+    # docs/python.md's two programs, on the spot-light demo's G-buffer in Blender's names.
+    if not TOOL or not BLENDER_EXR:
+        pytest.skip("PHONGCL_TOOL and PHONGCL_BLENDER_EXR (set by ctest) are not set")
+    page = (pathlib.Path(__file__).parents[2] / "docs" / "python.md").read_text()
+    programs = [block.split("\n", 1)[1] for block in page.split("```")[1::2]
+                if block.startswith("python\n")]
+    assert len(programs) == 2
+    run_tool("demo", "--light-type", "spot", "--out", tmp_path / "demo.png",
+             "--gbuffer-out", tmp_path / "g.exr", "--scene-out", tmp_path / "scene.json")
+    subprocess.run([BLENDER_EXR, tmp_path / "g.exr", tmp_path / "blender.exr"], check=True)
+    env = dict(os.environ, MPLBACKEND="Agg")
+    for program, picture in zip(programs, ("shaded.png", "sweep.png")):
+        done = subprocess.run([sys.executable, "-c", program], cwd=tmp_path, env=env,
+                              capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        assert (tmp_path / picture).stat().st_size > 10000
+    shown = "<phongcl.GBuffer 'blender.exr' 800 x 500> ['R', 'G', 'B'] 184923 pixel-light pairs"
+    assert f"`{shown}`" in page.replace("\n", " ")
+    first = subprocess.run([sys.executable, "-c", programs[0]], cwd=tmp_path, env=env,
+                           capture_output=True, text=True)
+    assert first.stdout.strip() == shown
