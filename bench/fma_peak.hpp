@@ -8,7 +8,7 @@ struct FmaPeak {
 };
 
 // Runs kernels/fma_peak.cl on the device phongcl::Context picks by default (PHONGCL_DEVICE,
-// else the first CPU device) and keeps the best of `runs` runs.
+// else the default device) and keeps the best of `runs` runs.
 FmaPeak measure_fma_peak(int runs = 3);
 
 }  // namespace phongcl::bench

@@ -1,5 +1,6 @@
 // Devices, contexts, the program cache and error naming.
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <cstring>
 
@@ -15,6 +16,22 @@ TEST(Devices, ListsAtLeastOneDeviceAndTheDefaultIsACpu) {
   EXPECT_FALSE(shared_context().device().name.empty());
 }
 
+TEST(Devices, TheDefaultIsPoclsFirstCpuDeviceWhereThereIsOne) {
+  const char* set = std::getenv("PHONGCL_DEVICE");
+  const std::string saved = set != nullptr ? set : "";
+  ::unsetenv("PHONGCL_DEVICE");
+  const std::vector<DeviceInfo> devices = list_devices();
+  const auto pocl_cpu = std::find_if(devices.begin(), devices.end(), [](const DeviceInfo& d) {
+    return d.is_cpu && d.selector.rfind("pocl:", 0) == 0;
+  });
+  const DeviceInfo chosen = Context().device();
+  if (set != nullptr) ::setenv("PHONGCL_DEVICE", saved.c_str(), 1);
+  if (pocl_cpu != devices.end()) {
+    EXPECT_EQ(chosen.index, pocl_cpu->index);
+  }
+  EXPECT_TRUE(chosen.is_cpu);
+}
+
 TEST(Devices, AMissingDeviceIndexIsAClearError) {
   try {
     Context context(1000);
@@ -24,12 +41,48 @@ TEST(Devices, AMissingDeviceIndexIsAClearError) {
   }
 }
 
-TEST(Devices, PhongclDeviceMustBeAnIndex) {
+TEST(Devices, PhongclDeviceMustBeAnIndexOrAPlatformsDevice) {
   ::setenv("PHONGCL_DEVICE", "first", 1);
   EXPECT_THROW(Context context, Error);
   ::setenv("PHONGCL_DEVICE", "0", 1);
-  EXPECT_NO_THROW(Context context);
+  EXPECT_EQ(Context().device().index, 0);
+  const DeviceInfo last = list_devices().back();
+  ::setenv("PHONGCL_DEVICE", last.selector.c_str(), 1);
+  EXPECT_EQ(Context().device().index, last.index);
   ::unsetenv("PHONGCL_DEVICE");
+}
+
+TEST(Devices, EachDevicesSelectorNamesIt) {
+  for (const DeviceInfo& device : list_devices()) {
+    EXPECT_EQ(device_index(device.selector), device.index) << device.selector;
+    EXPECT_EQ(device_index(std::to_string(device.index)), device.index);
+    // The platform's name, abbreviated and in capitals, names it too.
+    const std::string platform_prefix = device.platform.substr(0, 3);
+    std::string upper = platform_prefix;
+    std::transform(upper.begin(), upper.end(), upper.begin(),
+                   [](unsigned char c) { return char(std::toupper(c)); });
+    const int on_platform = std::stoi(device.selector.substr(device.selector.find(':') + 1));
+    const int found = device_index(upper + ":" + std::to_string(on_platform));
+    EXPECT_EQ(list_devices()[std::size_t(found)].platform.substr(0, 3), platform_prefix);
+  }
+  EXPECT_EQ(Context(list_devices().front().selector).device().index, 0);
+}
+
+TEST(Devices, ABadDeviceNameIsAClearError) {
+  for (const char* bad : {"", "-1", "0x1", "1e3", "pocl:", ":0", "pocl:-1", "pocl:x"}) {
+    EXPECT_THROW(device_index(bad), Error) << bad;
+  }
+  try {
+    device_index("nosuchplatform:0");
+    FAIL() << "expected phongcl::Error";
+  } catch (const Error& error) {
+    EXPECT_NE(
+        std::string(error.what()).find("no OpenCL platform's name starts with 'nosuchplatform'"),
+        std::string::npos);
+  }
+  const std::string selector = list_devices().front().selector;
+  const std::string platform = selector.substr(0, selector.find(':'));
+  EXPECT_THROW(device_index(platform + ":1000"), Error);
 }
 
 TEST(ProgramCache, ASecondShadeAndASecondContextBuildNothing) {

@@ -99,6 +99,8 @@ TEST(DeviceGroup, DeviceListsParse) {
   EXPECT_FALSE(parse_device_list("all").empty());
   EXPECT_THROW(parse_device_list("0,"), Error);
   EXPECT_THROW(parse_device_list("gpu"), Error);
+  const std::string first = list_devices().front().selector;  // "pocl:0"
+  EXPECT_EQ(parse_device_list(first + ",0"), (std::vector<int>{0, 0}));
   EXPECT_THROW(DeviceGroup(std::vector<int>{}), Error);
   EXPECT_THROW(DeviceGroup({1000}), Error);
 }

@@ -217,6 +217,16 @@ TEST_F(Tool, DeviceMayFollowTheCommand) {
   EXPECT_EQ(result.out, "wrote " + path("out.exr") + "\n");
 }
 
+TEST_F(Tool, DeviceMayNameAPlatform) {
+  const std::string selector = list_devices().front().selector;  // "pocl:0"
+  const ToolRun result = run("--device " + selector + " render --gbuffer " + path("g.exr") +
+                             " --scene " + path("s.json") + " --out " + path("out.exr"));
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  expect_bad_input("--device nosuch:0 render --gbuffer " + path("g.exr") + " --scene " +
+                       path("s.json") + " --out " + path("o.exr"),
+                   "device 'nosuch:0': no OpenCL platform's name starts with 'nosuch'", "o.exr");
+}
+
 TEST_F(Tool, FramesBackwardsSayWhatIsWrong) {
   expect_bad_input("render --gbuffer " + path("g.exr") + " --scene " + path("s.json") + " --out " +
                        path("o_%d.exr") + " --frames 5-1",

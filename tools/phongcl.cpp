@@ -41,13 +41,16 @@ void add_limit_options(CLI::App* command, phongcl::Limits& limits) {
   command->add_option("--max-scene-bytes", limits.max_scene_bytes, "refuse longer scene files");
 }
 
-phongcl::Context open_context(std::optional<int> device) {
+phongcl::Context open_context(const std::optional<std::string>& device) {
   return device ? phongcl::Context(*device) : phongcl::Context();
 }
 
 // --devices LIST (render only) or else the one device of --device / the default.
-phongcl::DeviceGroup open_device_group(std::optional<int> device, const std::string& device_list) {
-  if (device_list.empty()) return device ? phongcl::DeviceGroup({*device}) : phongcl::DeviceGroup();
+phongcl::DeviceGroup open_device_group(const std::optional<std::string>& device,
+                                       const std::string& device_list) {
+  if (device_list.empty()) {
+    return device ? phongcl::DeviceGroup({phongcl::device_index(*device)}) : phongcl::DeviceGroup();
+  }
   if (device) throw phongcl::Error("give either --device or --devices, not both");
   return phongcl::DeviceGroup(phongcl::parse_device_list(device_list));
 }
@@ -244,10 +247,11 @@ bool print_stress(phongcl::Context& context, bool json) {
 
 void print_info() {
   for (const phongcl::DeviceInfo& device : phongcl::list_devices()) {
-    std::printf("device %d: %s\n  platform: %s\n  version: %s\n  type: %s, %u compute units, %s\n",
-                device.index, device.name.c_str(), device.platform.c_str(), device.version.c_str(),
-                device.is_cpu ? "CPU" : "not CPU", device.compute_units,
-                device.has_fp64 ? "fp64 (mode reference available)" : "no fp64");
+    std::printf(
+        "device %d (%s): %s\n  platform: %s\n  version: %s\n  type: %s, %u compute units, %s\n",
+        device.index, device.selector.c_str(), device.name.c_str(), device.platform.c_str(),
+        device.version.c_str(), device.is_cpu ? "CPU" : "not CPU", device.compute_units,
+        device.has_fp64 ? "fp64 (mode reference available)" : "no fp64");
     std::printf("  memory: %llu MiB, largest buffer %llu MiB\n",
                 static_cast<unsigned long long>(device.global_memory_bytes >> 20),
                 static_cast<unsigned long long>(device.max_allocation_bytes >> 20));
@@ -264,10 +268,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(0, 1);
   app.set_version_flag("--version", std::string("phongcl ") + PHONGCL_VERSION);
   app.option_defaults()->always_capture_default();  // help shows every default
-  std::optional<int> device;
+  std::optional<std::string> device;
   const char* const device_help =
-      "OpenCL device index (see 'phongcl info'); default: PHONGCL_DEVICE, else the first "
-      "CPU device";
+      "OpenCL device: its index or PLATFORM:N such as pocl:0 or intel:0 (see 'phongcl info'); "
+      "default: PHONGCL_DEVICE, else PoCL's first CPU device, else the first CPU device";
   app.add_option("--device", device, device_help);
   std::string mode_name = "precise";
   float exposure = 0;

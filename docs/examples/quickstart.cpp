@@ -2,7 +2,7 @@
 #include <phongcl/phongcl.hpp>
 
 int main() {
-  phongcl::Context context;  // the first CPU device (or PHONGCL_DEVICE)
+  phongcl::Context context;  // PoCL's first CPU device (or PHONGCL_DEVICE)
   const phongcl::Scene scene = phongcl::load_scene("scene.json");
   // Reads positions, normals, the material index and the colour passes the scene names.
   const phongcl::GBuffer gbuffer =

@@ -9,8 +9,9 @@ namespace phongcl {
 
 // Every device of every platform, in list_devices() order.
 std::vector<cl::Device> all_opencl_devices();
-DeviceInfo describe_device(const cl::Device& device, int index);
-// The device index to use: PHONGCL_DEVICE if set, else the first CPU device, else 0.
+// devices[index] described (its selector counts the devices of its platform in `devices`).
+DeviceInfo describe_device(const std::vector<cl::Device>& devices, int index);
+// The device index to use: PHONGCL_DEVICE if set, else the default of Context().
 int default_device_index();
 
 }  // namespace phongcl

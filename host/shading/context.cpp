@@ -658,6 +658,8 @@ Image Context::Impl::read_back(const cl::CommandQueue& queue, Job& job) const {
 
 Context::Context() : Context(default_device_index()) {}
 
+Context::Context(const std::string& device_name) : Context(device_index(device_name)) {}
+
 Context::Context(int device_index) : impl_(std::make_unique<Impl>()) {
   std::vector<cl::Device> devices = all_opencl_devices();
   if (device_index < 0 || std::size_t(device_index) >= devices.size()) {
@@ -665,7 +667,7 @@ Context::Context(int device_index) : impl_(std::make_unique<Impl>()) {
                 std::to_string(devices.size()) + "; list_devices() lists them)");
   }
   impl_->device = devices[std::size_t(device_index)];
-  impl_->info = describe_device(impl_->device, device_index);
+  impl_->info = describe_device(devices, device_index);
   impl_->context = shared_context(impl_->device);
   impl_->queues.emplace(impl_->context, impl_->device);
 }

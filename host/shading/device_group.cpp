@@ -65,13 +65,13 @@ std::vector<int> parse_device_list(const std::string& text) {
   std::size_t begin = 0;
   while (begin <= text.size()) {
     const std::size_t end = std::min(text.find(',', begin), text.size());
-    const std::string item = text.substr(begin, end - begin);
-    char* item_end = nullptr;
-    const long index = std::strtol(item.c_str(), &item_end, 10);
-    if (item.empty() || *item_end != '\0' || index < 0 || index > 1'000'000) {
-      throw Error("device list '" + text + "': expected 'all' or device indices such as 0,1");
+    try {
+      indices.push_back(device_index(text.substr(begin, end - begin)));
+    } catch (const Error& error) {
+      throw Error("device list '" + text + "': expected 'all' or devices such as 0,1 or " +
+                      "pocl:0,pocl:1 (" + error.what() + ")",
+                  error.code());
     }
-    indices.push_back(int(index));
     begin = end + 1;
   }
   return indices;

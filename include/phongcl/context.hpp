@@ -10,7 +10,8 @@
 namespace phongcl {
 
 struct DeviceInfo {
-  int index = 0;  // position in list_devices(), as used by --device / PHONGCL_DEVICE
+  int index = 0;         // position in list_devices(), as used by --device / PHONGCL_DEVICE
+  std::string selector;  // the same device as PLATFORM:N, for example "pocl:0" or "intel:0"
   std::string platform;
   std::string name;
   std::string version;
@@ -25,14 +26,23 @@ struct DeviceInfo {
 // install) when there is no OpenCL platform at all.
 PHONGCL_API std::vector<DeviceInfo> list_devices();
 
+// The list_devices() index of a device named as --device and PHONGCL_DEVICE name it: a
+// bare index ("1"), or PLATFORM:N, the N-th device of the first platform whose name or
+// ICD suffix starts with PLATFORM, case ignored ("intel:0", "pocl:0", "portable:1").
+// Throws Error naming the text when it is neither, or names no device.
+PHONGCL_API int device_index(const std::string& name);
+
 // Owns one OpenCL context, device and command queue, and builds programs through a
 // process-wide cache (keyed by device, build options and source), so a second context
 // on the same device and a second shade build nothing.
 class PHONGCL_API Context {
  public:
-  // The device named by PHONGCL_DEVICE if set, else the first CPU device, else device 0.
+  // The device named by PHONGCL_DEVICE if set (as device_index() reads it), else the
+  // default device: PoCL's first CPU device where there is one, else the first CPU device,
+  // else device 0.
   Context();
   explicit Context(int device_index);
+  explicit Context(const std::string& device_name);  // Context(device_index(device_name))
   ~Context();
   Context(Context&&) noexcept;
   Context& operator=(Context&&) noexcept;
