@@ -7,3 +7,6 @@ scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPHONGCL_WERROR=ON
 cmake --build build -j "$(nproc)"
 ctest --test-dir build --output-on-failure -j "$(nproc)"
+if [[ ! -e /etc/OpenCL/vendors/zz-phongcl-intel-opencl.icd ]]; then
+  echo "intel.accuracy_suites skipped: Intel's OpenCL CPU runtime is not installed (scripts/intel-opencl-test.sh installs it and runs them)"
+fi

@@ -53,6 +53,13 @@ add_test(NAME device_group.two_pocl_devices COMMAND phongcl_tests --gtest_filter
 set_tests_properties(device_group.two_pocl_devices PROPERTIES
   ENVIRONMENT "POCL_DEVICES=pthread pthread" TIMEOUT 300)
 
+# The accuracy-bearing suites on Intel's OpenCL CPU runtime where it is installed
+# (scripts/install-intel-opencl.sh; skipped with a line saying so where it is not).
+add_test(NAME intel.accuracy_suites
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/intel_opencl_test.sh $<TARGET_FILE:phongcl_tool>
+          $<TARGET_FILE:phongcl_tests>)
+set_tests_properties(intel.accuracy_suites PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
 # The stress suite on a device without double precision: precise's and fast's bounds must
 # hold there too (the shim hides cl_khr_fp64 from every device).
 add_executable(phongcl_stress_without_fp64 stress_without_fp64.cpp)
