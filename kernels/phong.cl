@@ -109,6 +109,15 @@ static inline realv dot3(vec3v a, vec3v b) {
   return fma(a.x, b.x, fma(a.y, b.y, a.z * b.z));
 }
 
+// v times 2^64 (exact) in lanes whose largest component is subnormal, where ldexp(1, e) or
+// 1 / largest of the scalings below would overflow.
+static inline vec3v scaled_up_if_subnormal(vec3v v) {
+  maskv subnormal = fmax(fabs(v.x), fmax(fabs(v.y), fabs(v.z))) < (realv)REAL_MIN;
+  return (vec3v){select(v.x, v.x * (real)0x1p+64, subnormal),
+                 select(v.y, v.y * (real)0x1p+64, subnormal),
+                 select(v.z, v.z * (real)0x1p+64, subnormal)};
+}
+
 // Unit vector along v and |v|, without overflow or underflow for any finite v.
 // Lanes where v == 0 get length 0 and a NaN direction; callers mask them. Each lane's
 // result depends on that lane alone (the rescaled path is selected per lane), so a
@@ -121,14 +130,17 @@ static inline vec3v normalize_with_length(vec3v v, realv* length) {
   vec3v unit = {v.x * inverse, v.y * inverse, v.z * inverse};
   if (all_lanes(safe)) return unit;
 
-  // Scale exactly by the power of two that brings the largest component into [1, 2): the
-  // scaled squares lie in [1, 12) (1 / largest would overflow for a subnormal largest).
+  // Divide by the largest component first: the scaled squares lie in [1, 3] (a subnormal
+  // vector scaled up first, its length scaled back).
+  maskv subnormal = fmax(fabs(v.x), fmax(fabs(v.y), fabs(v.z))) < (realv)REAL_MIN;
+  v = scaled_up_if_subnormal(v);
   realv largest = fmax(fabs(v.x), fmax(fabs(v.y), fabs(v.z)));
-  intv exponent = -ilogb(largest);
-  vec3v scaled = {ldexp(v.x, exponent), ldexp(v.y, exponent), ldexp(v.z, exponent)};
+  realv scale = (realv)1 / largest;
+  vec3v scaled = {v.x * scale, v.y * scale, v.z * scale};
   realv scaled_squared = dot3(scaled, scaled);
   realv scaled_inverse = inverse_sqrt(scaled_squared);
   realv scaled_length = select(largest * (scaled_squared * scaled_inverse), (realv)0, largest == 0);
+  scaled_length = select(scaled_length, scaled_length * (real)0x1p-64, subnormal);
   *length = select(scaled_length, *length, safe);
   unit.x = select(scaled.x * scaled_inverse, unit.x, safe);
   unit.y = select(scaled.y * scaled_inverse, unit.y, safe);
@@ -172,12 +184,11 @@ typedef struct {
 } scaled_normal_t;
 
 static inline scaled_normal_t scaled_normal_of(vec3v raw_normal) {
-  // ldexp of each component, not times ldexp(1, e), which overflows for a subnormal normal.
-  intv exponent =
-      -ilogb(fmax(fabs(raw_normal.x), fmax(fabs(raw_normal.y), fabs(raw_normal.z))));
+  raw_normal = scaled_up_if_subnormal(raw_normal);
+  realv scale =
+      ldexp((realv)1, -ilogb(fmax(fabs(raw_normal.x), fmax(fabs(raw_normal.y), fabs(raw_normal.z)))));
   scaled_normal_t scaled;
-  scaled.normal = (vec3v){ldexp(raw_normal.x, exponent), ldexp(raw_normal.y, exponent),
-                          ldexp(raw_normal.z, exponent)};
+  scaled.normal = (vec3v){raw_normal.x * scale, raw_normal.y * scale, raw_normal.z * scale};
   scaled.inverse_length = (realv)1 / sqrt(dot3(scaled.normal, scaled.normal));
   return scaled;
 }
@@ -311,10 +322,16 @@ static inline ffv ff_mul(ffv a, ffv b) {
 // largest component into [1, 2) (no overflow or underflow for any finite vector), with
 // 1/sqrt refined by one Newton step in float-float.
 static inline void ff_normalize(ffv* x, ffv* y, ffv* z) {
-  intv e = -ilogb(fmax(fabs(x->hi), fmax(fabs(y->hi), fabs(z->hi))));  // ldexp(1, e) may overflow
-  *x = (ffv){ldexp(x->hi, e), ldexp(x->lo, e)};
-  *y = (ffv){ldexp(y->hi, e), ldexp(y->lo, e)};
-  *z = (ffv){ldexp(z->hi, e), ldexp(z->lo, e)};
+  // A subnormal vector times 2^64 first (exact): ldexp(1, e) would overflow.
+  realv up = select((realv)1, (realv)0x1p+64,
+                    fmax(fabs(x->hi), fmax(fabs(y->hi), fabs(z->hi))) < (realv)REAL_MIN);
+  *x = (ffv){x->hi * up, x->lo * up};
+  *y = (ffv){y->hi * up, y->lo * up};
+  *z = (ffv){z->hi * up, z->lo * up};
+  realv scale = ldexp((realv)1, -ilogb(fmax(fabs(x->hi), fmax(fabs(y->hi), fabs(z->hi)))));
+  *x = (ffv){x->hi * scale, x->lo * scale};
+  *y = (ffv){y->hi * scale, y->lo * scale};
+  *z = (ffv){z->hi * scale, z->lo * scale};
   ffv squared = ff_add(ff_add(ff_mul(*x, *x), ff_mul(*y, *y)), ff_mul(*z, *z));
   realv estimate = rsqrt(squared.hi);
   ffv estimate_squared = ff_mul((ffv){estimate, 0}, (ffv){estimate, 0});
