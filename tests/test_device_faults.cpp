@@ -48,7 +48,12 @@ TEST_F(DeviceFaults, NoPlatformSaysWhatToInstall) {
 // Out of file descriptors the ICD loader loads no driver: the message says so, not that
 // one should be installed.
 TEST_F(DeviceFaults, TooFewFileDescriptorsAreNamed) {
-  const ToolResult result = run_tool("info", dir_, "prlimit --nofile=4");
+  // Descriptors the test runner left open (ctest keeps one) closed first, so that 4 is
+  // the tool's own three and one more.
+  const ToolResult result =
+      run_tool("info", dir_,
+               "sh -c 'for fd in 3 4 5 6 7 8 9; do eval \"exec $fd>&-\"; done; "
+               "exec prlimit --nofile=4 \"$0\" \"$@\"'");
   EXPECT_EQ(result.exit_code, 1) << result.err;
   EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
   EXPECT_NE(result.err.find("Too many open files; the limit is 4 open files"), std::string::npos)
