@@ -16,6 +16,7 @@ inline void add_sequential_band(ShadeStats& total, const ShadeStats& band) {
   total.seconds_upload += band.seconds_upload;
   total.seconds_kernel += band.seconds_kernel;
   total.seconds_read_back += band.seconds_read_back;
+  total.seconds_shade += band.seconds_shade;
   total.bands += std::max(1, band.bands);
 }
 
@@ -29,6 +30,7 @@ inline void add_parallel_band(ShadeStats& total, const ShadeStats& band) {
   total.seconds_upload = std::max(total.seconds_upload, band.seconds_upload);
   total.seconds_kernel = std::max(total.seconds_kernel, band.seconds_kernel);
   total.seconds_read_back = std::max(total.seconds_read_back, band.seconds_read_back);
+  total.seconds_shade = std::max(total.seconds_shade, band.seconds_shade);
   total.bands = std::max(total.bands, band.bands);
 }
 

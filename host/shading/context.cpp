@@ -690,9 +690,15 @@ Image Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOpti
 
 void Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options,
                     Image& image) {
+  using Clock = std::chrono::steady_clock;
+  auto seconds_since = [](Clock::time_point start) {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+  };
+  const Clock::time_point shade_start = Clock::now();
   const int band_rows = impl_->rows_per_band(gbuffer, options);
   if (band_rows < gbuffer.height) {
     impl_->shade_in_bands(*this, gbuffer, scene, options, image, band_rows);
+    if (options.stats != nullptr) options.stats->seconds_shade = seconds_since(shade_start);
     return;
   }
   QueuePool::Lease lease = impl_->queues->lend();
@@ -703,10 +709,6 @@ void Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptio
     return;
   }
   // With statistics, each stage is waited for so that it can be timed on its own.
-  using Clock = std::chrono::steady_clock;
-  auto seconds_since = [](Clock::time_point start) {
-    return std::chrono::duration<double>(Clock::now() - start).count();
-  };
   const Clock::time_point upload_start = Clock::now();
   Impl::Job job = impl_->prepare(lease.queue(), gbuffer, scene, options, std::move(image));
   try {
@@ -726,6 +728,7 @@ void Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptio
   const Clock::time_point read_start = Clock::now();
   image = impl_->read_back(lease.queue(), job);
   options.stats->seconds_read_back = seconds_since(read_start);
+  options.stats->seconds_shade = seconds_since(shade_start);
 }
 
 std::vector<double> Context::time_shade(const GBuffer& gbuffer, const Scene& scene, Mode mode,

@@ -139,6 +139,10 @@ struct ShadeStats {
   double seconds_upload = 0;     // G-buffer and scene to the device
   double seconds_kernel = 0;     // the shading kernel (device profiling)
   double seconds_read_back = 0;  // the image back to the host
+  // The whole call, entry to image on the host: what a program pays per shade, all of the
+  // above included (each stage waited for on its own, which can add a little). The first
+  // shade of a kernel variant also pays its build (docs/building.md, the kernel cache).
+  double seconds_shade = 0;
   // > 0: shaded in this many bands of rows one after another (the device's buffers being
   // too small for one shade, or shade_to_exr's bands)
   int bands = 0;
