@@ -47,16 +47,22 @@ if(HALIDE_INCLUDE_DIR AND HALIDE_LIBRARY)
     DEPENDS halide_phong_generator
     COMMENT "Compiling the Halide pipelines for this machine")
   add_custom_target(halide_pipelines DEPENDS ${HALIDE_OUTPUTS})
-  target_sources(phongcl_bench_support PRIVATE halide_baseline.cpp)
-  add_dependencies(phongcl_bench_support halide_pipelines)
-  target_compile_definitions(phongcl_bench_support PUBLIC PHONGCL_HAVE_HALIDE)
-  target_include_directories(phongcl_bench_support SYSTEM PRIVATE ${HALIDE_INCLUDE_DIR} ${HALIDE_OUT})
+  # The peer on its own, for the benchmarks and for `phongcl bench` (its Halide rows).
+  add_library(phongcl_halide_peer STATIC halide_baseline.cpp)
+  add_dependencies(phongcl_halide_peer halide_pipelines)
+  target_compile_options(phongcl_halide_peer PRIVATE ${PHONGCL_WARNINGS})
+  target_compile_definitions(phongcl_halide_peer PUBLIC PHONGCL_HAVE_HALIDE)
+  target_include_directories(phongcl_halide_peer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(phongcl_halide_peer SYSTEM PRIVATE ${HALIDE_INCLUDE_DIR} ${HALIDE_OUT})
+  target_link_libraries(phongcl_halide_peer PUBLIC phongcl PRIVATE phongcl_baselines)
   foreach(pipeline IN LISTS HALIDE_PIPELINES)
-    target_link_libraries(phongcl_bench_support PRIVATE ${HALIDE_OUT}/${pipeline}.a)
+    target_link_libraries(phongcl_halide_peer PRIVATE ${HALIDE_OUT}/${pipeline}.a)
   endforeach()
   # The runtime after the pipelines that call it.
-  target_link_libraries(phongcl_bench_support
+  target_link_libraries(phongcl_halide_peer
     PRIVATE ${HALIDE_OUT}/halide_runtime.o Threads::Threads ${CMAKE_DL_LIBS})
+  target_link_libraries(phongcl_bench_support PUBLIC phongcl_halide_peer)
+  target_link_libraries(phongcl_tool PRIVATE phongcl_halide_peer)
 else()
   message(STATUS "Halide 14 not found: the benchmarks have no Halide rows")
 endif()
@@ -82,7 +88,25 @@ if(PHONGCL_BUILD_TESTS)
   add_test(NAME bench.ratios_smoke
     COMMAND phongcl_ratios --size 64 --lights 4 --repeat 1
             --out ${CMAKE_CURRENT_BINARY_DIR}/ratios_smoke.json)
-  set_tests_properties(bench.ratios_smoke PROPERTIES TIMEOUT 60)
+  set_tests_properties(bench.ratios_smoke PROPERTIES TIMEOUT 60 FIXTURES_SETUP ratios_json)
+  # bench/plot.py on what phongcl_ratios wrote (scripts/bench.sh's last step), with
+  # Debian's python3 as scripts/bench.sh runs it, where it has python3-matplotlib.
+  find_program(PHONGCL_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(PHONGCL_DEBIAN_PYTHON3)
+    execute_process(COMMAND ${PHONGCL_DEBIAN_PYTHON3} -c "import matplotlib"
+      RESULT_VARIABLE PHONGCL_NO_MATPLOTLIB OUTPUT_QUIET ERROR_QUIET)
+  endif()
+  if(PHONGCL_DEBIAN_PYTHON3 AND PHONGCL_NO_MATPLOTLIB EQUAL 0)
+    add_test(NAME bench.plot_ratios
+      COMMAND ${CMAKE_COMMAND} -DPYTHON=${PHONGCL_DEBIAN_PYTHON3}
+              -DPLOT=${CMAKE_CURRENT_SOURCE_DIR}/plot.py
+              -DRATIOS=${CMAKE_CURRENT_BINARY_DIR}/ratios_smoke.json
+              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/ratios_smoke.png
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.cmake)
+    set_tests_properties(bench.plot_ratios PROPERTIES TIMEOUT 60 FIXTURES_REQUIRED ratios_json)
+  else()
+    message(STATUS "python3 with matplotlib not found: no test bench.plot_ratios")
+  endif()
 endif()
 
 add_executable(phongcl_skips phongcl_skips.cpp)
