@@ -127,7 +127,16 @@ target_link_libraries(phongcl_internal PUBLIC ${PHONGCL_DEPENDENCIES})
 # optional part of the tool; without it the tool is built without, and its MPI tests skip.
 find_package(MPI COMPONENTS CXX)
 option(PHONGCL_MPI "Build the tool's MPI rendering (mpirun -n N phongcl render ...)" ${MPI_CXX_FOUND})
-add_executable(phongcl_tool tools/phongcl.cpp tools/mpi_render.cpp)
+# bench/plot.py in the tool as a string, for `phongcl bench --plot` (fed to python3).
+set(PHONGCL_PLOT_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/generated/plot_script.cpp)
+add_custom_command(
+  OUTPUT ${PHONGCL_PLOT_EMBEDDED}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${PHONGCL_PLOT_EMBEDDED}
+          -DINPUTS=${CMAKE_CURRENT_SOURCE_DIR}/bench/plot.py
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/plot.py ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  COMMENT "Embedding bench/plot.py")
+add_executable(phongcl_tool tools/phongcl.cpp tools/mpi_render.cpp ${PHONGCL_PLOT_EMBEDDED})
 if(PHONGCL_MPI)
   target_link_libraries(phongcl_tool PRIVATE MPI::MPI_CXX)
   target_compile_definitions(phongcl_tool PRIVATE PHONGCL_HAVE_MPI)

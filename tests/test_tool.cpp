@@ -1,5 +1,6 @@
 // The phongcl tool: good runs produce their outputs, bad input ends in exit code 1
 // with one line on stderr naming the file, and no output file.
+#include <OpenImageIO/imageio.h>
 #include <sys/wait.h>
 
 #include <filesystem>
@@ -8,6 +9,7 @@
 #include <sstream>
 
 #include "test_helpers.hpp"
+#include "tool_run.hpp"
 
 namespace phongcl::testing {
 namespace {
@@ -115,7 +117,8 @@ TEST_F(Tool, LightTypeDemosRenderAgainFromTheirFilesWithTheirColourPasses) {
 }
 
 TEST_F(Tool, BenchJsonHasTheSpecFieldsAndMeasuresTheError) {
-  const ToolRun result = run("bench --synthetic 64x48 --lights 8 --repeat 2 --json");
+  // With --mode, the one object of before; without, a table of rows (below).
+  const ToolRun result = run("bench --synthetic 64x48 --lights 8 --repeat 2 --json --mode precise");
   ASSERT_EQ(result.exit_code, 0) << result.err;
   const nlohmann::json report = nlohmann::json::parse(result.out);
   for (const char* key : {"pixels", "lights", "mode", "repeat", "seconds_median", "seconds_min",
@@ -241,6 +244,158 @@ TEST_F(Tool, SequenceWithStatsAndLightCountDoesWhatASingleRenderDoes) {
         << result.err;
   }
   EXPECT_NE(result.err.find("build "), std::string::npos) << result.err;  // its own stage
+}
+
+// phongcl bench without --mode: every mode on the same input in one table, the error of
+// each the same as that of the library's own shade of the same synthetic scene.
+constexpr const char* kSmallBench = "bench --synthetic 64x48 --lights 8 --repeat 3";
+
+SceneAndGBuffer small_bench_input() {
+  SyntheticOptions options;
+  options.width = 64;
+  options.height = 48;
+  options.light_count = 8;
+  return make_synthetic(options);
+}
+
+// The table's line of one mode, split at blanks ("" if it has none).
+std::vector<std::string> table_row(const std::string& table, const std::string& mode) {
+  std::istringstream lines(table);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind(mode + " ", 0) != 0) continue;
+    std::istringstream words(line);
+    std::vector<std::string> fields;
+    for (std::string word; words >> word;) fields.push_back(word);
+    return fields;
+  }
+  return {};
+}
+
+TEST_F(Tool, BenchWithoutModeTabulatesEveryModeWithItsBound) {
+  const ToolRun result = run(kSmallBench);
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("medians of 3 rounds"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("pairs: pixel-light pairs the kernel evaluated"), std::string::npos);
+  for (const char* mode : {"reference", "precise", "fast"}) {
+    const std::vector<std::string> row = table_row(result.out, mode);
+    ASSERT_EQ(row.size(), 16u) << mode << "\n" << result.out;
+    // median (min - max): min <= median <= max
+    const double median = std::stod(row[1]), low = std::stod(row[2].substr(1)),
+                 high = std::stod(row[4]);
+    EXPECT_LE(low, median) << mode;
+    EXPECT_LE(median, high) << mode;
+    EXPECT_EQ(row.back(), std::string(mode) == "reference" ? "-" : "yes") << result.out;
+  }
+  const std::vector<std::string> precise = table_row(result.out, "precise");
+  EXPECT_EQ(precise[precise.size() - 2], "1.0e-05") << result.out;  // its bound
+}
+
+TEST_F(Tool, BenchJsonWithoutModeHasARowPerModeAndTolerance) {
+  const ToolRun result = run(std::string(kSmallBench) + " --json --tolerance 1e-3");
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const nlohmann::json table = nlohmann::json::parse(result.out);
+  EXPECT_EQ(table["rounds"], 3);
+  EXPECT_EQ(table["pixels"], 64 * 48);
+
+  const SceneAndGBuffer input = small_bench_input();
+  Context context;
+  const Image reference = context.shade(input.gbuffer, input.scene, Mode::reference);
+  std::vector<std::string> names;
+  for (const nlohmann::json& row : table["rows"]) {
+    const std::string name = row["name"];
+    names.push_back(name);
+    EXPECT_LE(row["seconds_shade_min"].get<double>(), row["seconds_shade_median"].get<double>());
+    EXPECT_LE(row["seconds_shade_median"].get<double>(), row["seconds_shade_max"].get<double>());
+    if (!row.contains("pairs_total")) continue;  // the Halide peer's rows
+    ShadeOptions options;
+    options.mode = parse_mode(row["mode"]);
+    options.tolerance = row["tolerance"];
+    ShadeStats stats;
+    options.stats = &stats;
+    const ErrorStats error =
+        compare_images(context.shade(input.gbuffer, input.scene, options), reference);
+    EXPECT_DOUBLE_EQ(row["max_rel_error"].get<double>(), error.max_relative) << name;
+    EXPECT_DOUBLE_EQ(row["mean_rel_error"].get<double>(), error.mean_relative) << name;
+    EXPECT_EQ(row["pairs_total"], stats.pairs_total) << name;
+    EXPECT_EQ(row["pairs_evaluated"], stats.pairs_evaluated) << name;
+    EXPECT_DOUBLE_EQ(row["bound"].get<double>(), mode_error_bound(options.mode) + options.tolerance)
+        << name;
+    EXPECT_EQ(row["holds"], error.max_relative <= row["bound"].get<double>()) << name;
+    EXPECT_TRUE(row["holds"].get<bool>()) << name;
+    EXPECT_GT(row["seconds_kernel_median"].get<double>(), 0) << name;
+  }
+  EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + 5),
+            (std::vector<std::string>{"reference", "precise", "fast", "precise, tolerance 0.001",
+                                      "fast, tolerance 0.001"}));
+}
+
+// As the tool looks for it (without PHONGCL_PYTHON).
+bool python_has_matplotlib() {
+  return std::system("python3 -c 'import matplotlib' >/dev/null 2>&1") == 0 ||
+         std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0;
+}
+
+// A PNG (its signature) that OpenImageIO reads as a picture of at least `side` pixels a side.
+void expect_png_picture(const fs::path& file, int side) {
+  const std::string bytes = read_file(file);
+  ASSERT_GE(bytes.size(), 8u) << file;
+  EXPECT_EQ(bytes.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << file;
+  auto in = OIIO::ImageInput::open(file.string());
+  ASSERT_TRUE(in) << OIIO::geterror();
+  EXPECT_GE(in->spec().width, side);
+  EXPECT_GE(in->spec().height, side);
+  std::vector<unsigned char> pixels(in->spec().image_bytes());
+  ASSERT_TRUE(in->read_image(0, 0, 0, in->spec().nchannels, OIIO::TypeDesc::UINT8, pixels.data()));
+  // Not one flat colour: points, axes and text were drawn.
+  EXPECT_NE(std::count(pixels.begin(), pixels.end(), pixels[0]), std::ptrdiff_t(pixels.size()));
+}
+
+TEST_F(Tool, BenchPlotDrawsTimeAgainstError) {
+  if (!python_has_matplotlib()) GTEST_SKIP() << "python3 with matplotlib is not installed";
+  const ToolRun result = run(std::string(kSmallBench) + " --plot " + path("tve.png"));
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("wrote " + path("tve.png")), std::string::npos) << result.out;
+  expect_png_picture(path("tve.png"), 400);
+  for (const auto& entry : fs::directory_iterator(dir_)) {  // no partial files left
+    EXPECT_EQ(entry.path().string().find(".partial"), std::string::npos) << entry.path();
+  }
+}
+
+TEST_F(Tool, BenchPlotWithoutPythonSaysSoBeforeMeasuring) {
+  // No python to draw with: one line, nothing measured (stdout empty), no picture.
+  const ToolResult result = run_tool(std::string(kSmallBench) + " --plot " + path("tve.png"), dir_,
+                                     "PHONGCL_PYTHON=/nonexistent/python3");
+  EXPECT_EQ(result.exit_code, 1) << result.err;
+  EXPECT_EQ(result.out, "");
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  EXPECT_NE(result.err.find("--plot needs python3 with matplotlib"), std::string::npos)
+      << result.err;
+  EXPECT_FALSE(fs::exists(path("tve.png")));
+}
+
+TEST_F(Tool, BenchWithModeAndSeveralTolerancesIsRefused) {
+  expect_bad_input("bench --synthetic 16x16 --mode fast --tolerance 1e-3,1e-2",
+                   "with --mode, give one --tolerance");
+}
+
+TEST_F(Tool, AnUnknownOptionIsNamedBeforeAMissingOne) {
+  expect_bad_input("render --gbufer " + path("g.exr") + " --scene " + path("s.json") + " --out " +
+                       path("out.exr"),
+                   "unknown option '--gbufer'; did you mean --gbuffer?");
+}
+
+TEST(ShadeStats, TheWholeShadeHoldsEveryStage) {
+  const SceneAndGBuffer input = small_bench_input();
+  Context context;
+  ShadeOptions options;
+  ShadeStats stats;
+  options.stats = &stats;
+  context.shade(input.gbuffer, input.scene, options);
+  const double host_stages =
+      stats.seconds_cull + stats.seconds_build + stats.seconds_upload + stats.seconds_read_back;
+  EXPECT_GT(stats.seconds_shade, 0);
+  EXPECT_GE(stats.seconds_shade, host_stages);  // disjoint parts of the same call
+  EXPECT_GE(stats.seconds_shade, stats.seconds_kernel);
 }
 
 }  // namespace

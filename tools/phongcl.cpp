@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -15,7 +18,14 @@
 #include <vector>
 
 #include "mpi_render.hpp"
+#ifdef PHONGCL_HAVE_HALIDE
+#include "halide_baseline.hpp"
+#endif
 #include "progress_bar.hpp"
+
+namespace phongcl::kernels {
+extern const char* const plot_source;  // bench/plot.py, embedded by CMake
+}  // namespace phongcl::kernels
 
 namespace {
 
@@ -135,75 +145,352 @@ struct BenchInput {
   std::string name;
 };
 
-void run_bench(phongcl::Context& context, const BenchInput& input, phongcl::Mode mode,
-               double tolerance, int repeat, bool json) {
-  phongcl::ShadeOptions options;
-  options.mode = mode;
-  options.tolerance = tolerance;
-  phongcl::ShadeStats stats;
-  options.stats = &stats;
-  phongcl::Image image;
-  // One untimed run first: it builds the program and touches every page.
-  std::vector<double> seconds =
-      context.time_shade(input.gbuffer, input.scene, options, repeat + 1, &image);
-  seconds.erase(seconds.begin());
-  // Whole shades (what a user pays per call), without statistics, which wait per stage.
-  phongcl::ShadeOptions whole_options = options;
-  whole_options.stats = nullptr;
-  std::vector<double> shade_seconds;
-  for (int run = 0; run < repeat; ++run) {
-    const auto start = std::chrono::steady_clock::now();
-    image = context.shade(input.gbuffer, input.scene, whole_options);
-    shade_seconds.push_back(
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  }
-  phongcl::Image reference =
-      mode == phongcl::Mode::reference
-          ? image
-          : context.shade(input.gbuffer, input.scene, phongcl::Mode::reference);
-  const phongcl::ErrorStats error = phongcl::compare_images(image, reference);
+// The Halide peer (bench/halide_baseline.hpp), where this build has it, on inputs it
+// shades: point lights without range or attenuation, shininess > 0, no colour passes.
+bool halide_suits(const BenchInput& input) {
+#ifdef PHONGCL_HAVE_HALIDE
+  const phongcl::Scene& scene = input.scene;
+  return std::all_of(scene.lights.begin(), scene.lights.end(),
+                     [](const phongcl::Light& light) {
+                       return light.type == phongcl::LightType::point && light.range == 0 &&
+                              !light.has_attenuation();
+                     }) &&
+         std::all_of(scene.materials.begin(), scene.materials.end(),
+                     [](const phongcl::Material& m) { return m.shininess > 0; }) &&
+         phongcl::colour_passes_used(scene).empty();
+#else
+  (void)input;
+  return false;
+#endif
+}
 
-  const double pixels = double(input.gbuffer.pixel_count());
-  const double lights = double(input.scene.lights.size());
-  const double seconds_median = phongcl::median(seconds);
-  const double seconds_min = *std::min_element(seconds.begin(), seconds.end());
-  const double shade_median = phongcl::median(shade_seconds);
-  const double shade_min = *std::min_element(shade_seconds.begin(), shade_seconds.end());
-  const double rate = seconds_median > 0 ? pixels * lights / seconds_median : 0;
-  if (json) {
-    nlohmann::json out = {{"input", input.name},
-                          {"device", context.device().name},
-                          {"pixels", input.gbuffer.pixel_count()},
-                          {"lights", input.scene.lights.size()},
-                          {"mode", phongcl::to_string(mode)},
-                          {"tolerance", tolerance},
-                          {"repeat", repeat},
-                          {"seconds_median", seconds_median},
-                          {"seconds_min", seconds_min},
-                          {"seconds_shade_median", shade_median},
-                          {"seconds_shade_min", shade_min},
-                          {"seconds_cull", stats.seconds_cull},
-                          {"pairs_total", stats.pairs_total},
-                          {"pairs_evaluated", stats.pairs_evaluated},
-                          {"pixel_lights_per_second", rate},
-                          {"max_rel_error", error.max_relative},
-                          {"mean_rel_error", error.mean_relative},
-                          {"max_abs_error", error.max_absolute},
-                          {"max_ulps", error.max_ulps}};
-    std::cout << out.dump(2) << "\n";
-  } else {
-    std::printf("%s: %zu pixels x %zu lights, mode %s, %d runs on %s\n", input.name.c_str(),
-                input.gbuffer.pixel_count(), input.scene.lights.size(), phongcl::to_string(mode),
-                repeat, context.device().name.c_str());
-    std::printf("  whole shade  median %.6f s  min %.6f s\n", shade_median, shade_min);
-    std::printf("  kernel time  median %.6f s  min %.6f s  (light culling on the host %.6f s)\n",
-                seconds_median, seconds_min, stats.seconds_cull);
-    std::printf("  pairs        %llu of %llu evaluated after culling\n",
-                static_cast<unsigned long long>(stats.pairs_evaluated),
-                static_cast<unsigned long long>(stats.pairs_total));
-    std::printf("  throughput   %.4g pixel*lights/s\n", rate);
-    std::printf("  error vs reference  max rel %.3g  mean rel %.3g  max abs %.3g  max %.3g ulp\n",
-                error.max_relative, error.mean_relative, error.max_absolute, error.max_ulps);
+// `variant` 0: Halide::pow, 1: fast_pow (as phongcl_ratios' halide_pow, halide_fast_pow).
+phongcl::Image shade_with_halide(int variant, const BenchInput& input) {
+#ifdef PHONGCL_HAVE_HALIDE
+  phongcl::bench::HalideShader shader(variant == 1);
+  return shader.shade(input.gbuffer, input.scene);
+#else
+  (void)variant;
+  (void)input;
+  throw phongcl::Error("this phongcl was built without the Halide peer");
+#endif
+}
+
+// One row of the bench table: a mode (and tolerance), or the Halide peer, over the rounds.
+struct BenchRow {
+  std::string name;  // "precise", "fast, tolerance 0.001", "halide_pow"
+  phongcl::Mode mode = phongcl::Mode::precise;
+  double tolerance = 0;
+  int halide = -1;  // >= 0: the Halide peer (0 pow, 1 fast_pow) instead of phongcl
+  // Seconds per round: a whole shade without statistics (what a program pays), then a
+  // shade with statistics for the stages (each waited for on its own).
+  std::vector<double> shade, kernel, cull, build, upload, read_back;
+  double first_build = 0;     // the first shade's program build (see docs/building.md)
+  phongcl::ShadeStats stats;  // the pairs
+  phongcl::ErrorStats error;
+  double bound = 0;  // the mode's bound plus the tolerance; < 0: none (the Halide peer)
+  bool holds() const { return bound < 0 || error.max_relative <= bound; }
+};
+
+double min_of(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+double max_of(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
+
+// Pixels that are not background (types.hpp, GBuffer): the pixels of pairs_total.
+std::size_t geometry_pixels(const phongcl::GBuffer& g) {
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+    const float values[] = {g.position_x[i], g.position_y[i], g.position_z[i],
+                            g.normal_x[i],   g.normal_y[i],   g.normal_z[i]};
+    const bool finite =
+        std::all_of(std::begin(values), std::end(values), [](float v) { return std::isfinite(v); });
+    const bool zero_normal = values[3] == 0 && values[4] == 0 && values[5] == 0;
+    count += finite && !zero_normal && (g.material.empty() || g.material[i] >= 0) ? 1 : 0;
+  }
+  return count;
+}
+
+struct BenchPlan {
+  int repeat = 0;     // > 0: exactly this many rounds; 0: until max_rounds or the budget
+  double budget = 5;  // seconds of rounds (at least min_rounds)
+  static constexpr int min_rounds = 7, max_rounds = 101;
+};
+
+// Measures every row on the same input, warm, in rounds (each round shades every row once,
+// in turn, so that a load on the machine falls on all of them alike).
+int measure_rows(phongcl::Context& context, const BenchInput& input, std::vector<BenchRow>& rows,
+                 const BenchPlan& plan) {
+  auto options_of = [](const BenchRow& row, phongcl::ShadeStats* stats) {
+    phongcl::ShadeOptions options;
+    options.mode = row.mode;
+    options.tolerance = row.tolerance;
+    options.stats = stats;
+    return options;
+  };
+  // Warm-up: builds each program (before the reference's, so that each row's first build
+  // is its own) and touches every page.
+  std::vector<phongcl::Image> first_images;
+  for (BenchRow& row : rows) {
+    if (row.halide >= 0) {
+      first_images.push_back(shade_with_halide(row.halide, input));
+      continue;
+    }
+    first_images.push_back(context.shade(input.gbuffer, input.scene, options_of(row, &row.stats)));
+    row.first_build = row.stats.seconds_build;
+  }
+  const phongcl::Image reference =
+      context.shade(input.gbuffer, input.scene, phongcl::Mode::reference);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    rows[r].error = phongcl::compare_images(first_images[r], reference);
+  }
+  const Clock::time_point start = Clock::now();
+  int rounds = 0;
+  auto more = [&] {
+    if (plan.repeat > 0) return rounds < plan.repeat;
+    return rounds < BenchPlan::min_rounds ||
+           (rounds < BenchPlan::max_rounds && seconds_since(start) < plan.budget);
+  };
+  phongcl::Image image;
+  for (; more(); ++rounds) {
+    for (BenchRow& row : rows) {
+      const Clock::time_point shade_start = Clock::now();
+      if (row.halide >= 0) {
+        image = shade_with_halide(row.halide, input);
+        row.shade.push_back(seconds_since(shade_start));
+        continue;
+      }
+      context.shade(input.gbuffer, input.scene, options_of(row, nullptr), image);
+      row.shade.push_back(seconds_since(shade_start));
+      context.shade(input.gbuffer, input.scene, options_of(row, &row.stats), image);
+      row.kernel.push_back(row.stats.seconds_kernel);
+      row.cull.push_back(row.stats.seconds_cull);
+      row.build.push_back(row.stats.seconds_build);
+      row.upload.push_back(row.stats.seconds_upload);
+      row.read_back.push_back(row.stats.seconds_read_back);
+    }
+  }
+  return rounds;
+}
+
+// The rows of a bench call: --mode M alone, else every mode the device has and, for each
+// --tolerance, precise and fast with it; the Halide peer where built and the input suits it.
+std::vector<BenchRow> bench_rows(const phongcl::DeviceInfo& device, const BenchInput& input,
+                                 std::optional<phongcl::Mode> mode,
+                                 const std::vector<double>& tolerances) {
+  std::vector<BenchRow> rows;
+  auto add = [&](phongcl::Mode m, double tolerance) {
+    BenchRow row;
+    row.mode = m;
+    row.tolerance = tolerance;
+    row.name = phongcl::to_string(m);
+    if (tolerance > 0) {
+      char text[64];
+      std::snprintf(text, sizeof text, "%s, tolerance %g", row.name.c_str(), tolerance);
+      row.name = text;
+    }
+    row.bound = phongcl::mode_error_bound(m) + tolerance;
+    rows.push_back(row);
+  };
+  if (mode) {
+    add(*mode, tolerances.empty() ? 0 : tolerances.front());
+    return rows;
+  }
+  if (device.has_fp64) add(phongcl::Mode::reference, 0);
+  std::vector<double> levels = {0};
+  for (double tolerance : tolerances) {
+    if (tolerance > 0) levels.push_back(tolerance);
+  }
+  for (double tolerance : levels) {
+    for (phongcl::Mode m : {phongcl::Mode::precise, phongcl::Mode::fast}) add(m, tolerance);
+  }
+  if (halide_suits(input)) {
+    for (int variant : {0, 1}) {
+      BenchRow row;
+      row.name = variant == 0 ? "halide_pow" : "halide_fast_pow";
+      row.halide = variant;
+      row.bound = -1;
+      rows.push_back(row);
+    }
+  }
+  return rows;
+}
+
+nlohmann::json bench_json(const BenchInput& input, const phongcl::Context& context,
+                          const std::vector<BenchRow>& rows, int rounds) {
+  nlohmann::json json_rows = nlohmann::json::array();
+  for (const BenchRow& row : rows) {
+    nlohmann::json r = {{"name", row.name},
+                        {"mode", row.halide >= 0 ? row.name : phongcl::to_string(row.mode)},
+                        {"tolerance", row.tolerance},
+                        {"seconds_shade_median", phongcl::median(row.shade)},
+                        {"seconds_shade_min", min_of(row.shade)},
+                        {"seconds_shade_max", max_of(row.shade)},
+                        {"max_rel_error", row.error.max_relative},
+                        {"mean_rel_error", row.error.mean_relative},
+                        {"max_abs_error", row.error.max_absolute},
+                        {"max_ulps", row.error.max_ulps},
+                        {"bound", row.bound >= 0 ? nlohmann::json(row.bound) : nlohmann::json()},
+                        {"holds", row.holds()}};
+    if (row.halide < 0) {
+      r["seconds_kernel_median"] = phongcl::median(row.kernel);
+      r["seconds_kernel_min"] = min_of(row.kernel);
+      r["seconds_cull_median"] = phongcl::median(row.cull);
+      r["seconds_build_median"] = phongcl::median(row.build);
+      r["seconds_upload_median"] = phongcl::median(row.upload);
+      r["seconds_read_back_median"] = phongcl::median(row.read_back);
+      r["seconds_first_build"] = row.first_build;
+      r["pairs_evaluated"] = row.stats.pairs_evaluated;
+      r["pairs_total"] = row.stats.pairs_total;
+    }
+    json_rows.push_back(r);
+  }
+  return {{"input", input.name},
+          {"device", context.device().name},
+          {"width", input.gbuffer.width},
+          {"height", input.gbuffer.height},
+          {"pixels", input.gbuffer.pixel_count()},
+          {"geometry_pixels", geometry_pixels(input.gbuffer)},
+          {"lights", input.scene.lights.size()},
+          {"rounds", rounds},
+          {"rows", json_rows}};
+}
+
+// `phongcl bench --mode M --json`: the one object of before (docs/cli.md), its keys'
+// meanings unchanged (seconds_median: the kernel's).
+nlohmann::json bench_one_mode_json(const BenchInput& input, const phongcl::Context& context,
+                                   const BenchRow& row, int rounds) {
+  const double kernel_median = phongcl::median(row.kernel);
+  const double pixel_lights =
+      double(input.gbuffer.pixel_count()) * double(input.scene.lights.size());
+  return {{"input", input.name},
+          {"device", context.device().name},
+          {"pixels", input.gbuffer.pixel_count()},
+          {"lights", input.scene.lights.size()},
+          {"mode", phongcl::to_string(row.mode)},
+          {"tolerance", row.tolerance},
+          {"repeat", rounds},
+          {"seconds_median", kernel_median},
+          {"seconds_min", min_of(row.kernel)},
+          {"seconds_shade_median", phongcl::median(row.shade)},
+          {"seconds_shade_min", min_of(row.shade)},
+          {"seconds_cull", phongcl::median(row.cull)},
+          {"pairs_total", row.stats.pairs_total},
+          {"pairs_evaluated", row.stats.pairs_evaluated},
+          {"pixel_lights_per_second", kernel_median > 0 ? pixel_lights / kernel_median : 0},
+          {"max_rel_error", row.error.max_relative},
+          {"mean_rel_error", row.error.mean_relative},
+          {"max_abs_error", row.error.max_absolute},
+          {"max_ulps", row.error.max_ulps}};
+}
+
+void print_bench_table(const BenchInput& input, const phongcl::Context& context,
+                       const std::vector<BenchRow>& rows, int rounds) {
+  const std::size_t geometry = geometry_pixels(input.gbuffer);
+  std::printf(
+      "%s: %d x %d pixels (%zu with geometry) x %zu lights on %s; medians of %d rounds, "
+      "each shading every row once\n",
+      input.name.c_str(), input.gbuffer.width, input.gbuffer.height, geometry,
+      input.scene.lights.size(), context.device().name.c_str(), rounds);
+  std::printf("%-26s %9s %21s %9s %8s %8s %8s %8s  %-22s %9s %9s %7s %s\n", "mode", "shade s",
+              "(min - max)", "kernel s", "cull s", "build s", "upload s", "read s",
+              "pairs evaluated", "max rel", "mean rel", "bound", "holds");
+  for (const BenchRow& row : rows) {
+    char range[64];
+    std::snprintf(range, sizeof range, "(%.6f - %.6f)", min_of(row.shade), max_of(row.shade));
+    std::printf("%-26s %9.6f %21s", row.name.c_str(), phongcl::median(row.shade), range);
+    if (row.halide >= 0) {
+      std::printf(" %9s %8s %8s %8s %8s  %-22s", "-", "-", "-", "-", "-", "-");
+    } else {
+      char pairs[64];
+      std::snprintf(pairs, sizeof pairs, "%llu/%llu (%.3g%%)",
+                    static_cast<unsigned long long>(row.stats.pairs_evaluated),
+                    static_cast<unsigned long long>(row.stats.pairs_total),
+                    row.stats.pairs_total > 0
+                        ? 100.0 * double(row.stats.pairs_evaluated) / double(row.stats.pairs_total)
+                        : 100.0);
+      std::printf(" %9.6f %8.6f %8.6f %8.6f %8.6f  %-22s", phongcl::median(row.kernel),
+                  phongcl::median(row.cull), phongcl::median(row.build),
+                  phongcl::median(row.upload), phongcl::median(row.read_back), pairs);
+    }
+    char bound[16] = "-";
+    if (row.bound > 0) std::snprintf(bound, sizeof bound, "%.1e", row.bound);
+    std::printf(" %9.3g %9.3g %7s %s\n", row.error.max_relative, row.error.mean_relative, bound,
+                row.bound > 0 ? (row.holds() ? "yes" : "NO") : "-");
+  }
+  std::printf(
+      "shade: one whole Context::shade, as a program pays it (min - max over the rounds); "
+      "kernel and the stages: a second shade per round with statistics, each stage waited "
+      "for.\npairs: pixel-light pairs the kernel evaluated after light culling, of those "
+      "possible: the %zu pixels with geometry x the lights of non-zero intensity.\n"
+      "max rel, mean rel: relative error against reference; bound: the mode's "
+      "(docs/model.md) plus the tolerance; holds: max rel <= bound.\n",
+      geometry);
+  std::printf("first shade (program build, or PoCL's kernel cache; docs/building.md):");
+  for (const BenchRow& row : rows) {
+    if (row.halide < 0) std::printf(" %s %.3f s", row.name.c_str(), row.first_build);
+  }
+  std::printf("\n");
+}
+
+std::string shell_quoted(const std::string& text) {
+  std::string quoted = "'";
+  for (char c : text) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+// The python that draws --plot: PHONGCL_PYTHON where set, else the first of python3 in
+// PATH and Debian's /usr/bin/python3 that imports matplotlib (a virtual environment's
+// python3 may lack it); "" if none.
+std::string plot_python() {
+  const char* chosen = std::getenv("PHONGCL_PYTHON");
+  const std::vector<std::string> candidates =
+      chosen != nullptr ? std::vector<std::string>{chosen}
+                        : std::vector<std::string>{"python3", "/usr/bin/python3"};
+  for (const std::string& python : candidates) {
+    const std::string probe = shell_quoted(python) + " -c 'import matplotlib' >/dev/null 2>&1";
+    if (std::system(probe.c_str()) == 0) return python;
+  }
+  return "";
+}
+
+// --plot FILE.png is checked before anything is measured: a PNG path that is no input,
+// and a python with matplotlib to draw it.
+void check_plot_output(const std::string& path, const std::vector<std::string>& inputs) {
+  if (!has_extension(path, ".png")) throw phongcl::Error(path + ": --plot writes a .png file");
+  check_output_is_not_input(path, inputs);
+  if (plot_python().empty()) {
+    throw phongcl::Error(
+        "--plot needs python3 with matplotlib (Debian python3-matplotlib, in "
+        "scripts/install-deps.sh --all; or PHONGCL_PYTHON=/path/to/python); nothing was "
+        "measured");
+  }
+}
+
+// Draws the bench table with bench/plot.py (embedded in the tool) into `path`, through a
+// file beside it renamed into place: no half-written picture is ever left.
+void draw_plot(const nlohmann::json& table, const std::string& path) {
+  namespace fs = std::filesystem;
+  const std::string partial = path + ".partial.png";
+  const std::string data = path + ".partial.json";
+  {
+    std::ofstream file(data);
+    file << table.dump(2) << "\n";
+    if (!file) throw phongcl::Error(data + ": cannot write the plot's data");
+  }
+  const std::string command = shell_quoted(plot_python()) + " - --bench " + shell_quoted(data) +
+                              " --out " + shell_quoted(partial) + " >&2";
+  FILE* python = popen(command.c_str(), "w");
+  bool drawn = false;
+  if (python != nullptr) {
+    const std::string script = phongcl::kernels::plot_source;
+    drawn = std::fwrite(script.data(), 1, script.size(), python) == script.size();
+    drawn = pclose(python) == 0 && drawn;
+  }
+  std::error_code ignored, renamed;
+  fs::remove(data, ignored);
+  if (drawn) fs::rename(partial, path, renamed);
+  if (!drawn || renamed) {
+    fs::remove(partial, ignored);
+    throw phongcl::Error(path + ": bench/plot.py could not draw the plot (its error is above)");
   }
 }
 
@@ -240,6 +527,63 @@ bool print_stress(phongcl::Context& context, bool json) {
   }
   if (json) std::cout << rows.dump(2) << "\n";
   return all_passed;
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+// The first option word that neither the tool nor its command has, with the nearest one
+// the command has ("" if every option is known): CLI11 would report a required option
+// missing before the misspelt one (render --gbufer says --gbuffer is required).
+std::string unknown_option_message(CLI::App& app, int argc, char** argv) {
+  const CLI::App* command = nullptr;
+  for (int i = 1; i < argc && command == nullptr; ++i) {
+    for (const CLI::App* c : app.get_subcommands({})) {
+      if (c->get_name() == argv[i]) command = c;
+    }
+  }
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word == "--") break;
+    // Not an option: a value, a negative number among them.
+    if (word.size() < 2 || word[0] != '-' || std::isdigit(static_cast<unsigned char>(word[1])) ||
+        word[1] == '.') {
+      continue;
+    }
+    const std::string name = word.substr(0, word.find('='));
+    if (app.get_option_no_throw(name) != nullptr ||
+        (command != nullptr && command->get_option_no_throw(name) != nullptr)) {
+      continue;
+    }
+    std::string message = "unknown option '" + name + "'", nearest;
+    std::size_t best = 3;  // suggest only a near miss
+    for (const CLI::App* scope : std::initializer_list<const CLI::App*>{&app, command}) {
+      if (scope == nullptr) continue;
+      for (const CLI::Option* option : scope->get_options()) {
+        for (const std::string& long_name : option->get_lnames()) {
+          const std::size_t distance = edit_distance(name, "--" + long_name);
+          if (distance < best) {
+            best = distance;
+            nearest = "--" + long_name;
+          }
+        }
+      }
+    }
+    return nearest.empty() ? message : message + "; did you mean " + nearest + "?";
+  }
+  return "";
 }
 
 void print_info() {
@@ -323,9 +667,12 @@ int main(int argc, char** argv) {
   render->add_option("--devices", device_list,
                      "split each frame across devices: 'all' (of the platform) or 0,1,...");
 
-  CLI::App* bench = app.add_subcommand("bench", "time one shade and measure its error");
-  std::string synthetic;
-  int light_count = 64, repeat = 5;
+  CLI::App* bench = app.add_subcommand(
+      "bench", "time against error: every mode (or one) on one input, warm, in one table");
+  std::string synthetic, plot_path;
+  int light_count = 64, repeat = 0;
+  double budget = 5;
+  std::vector<double> bench_tolerances;
   unsigned seed = 1;
   float shininess = 24.5f;
   bool json = false;
@@ -354,11 +701,21 @@ int main(int argc, char** argv) {
   bool colour_passes = false;
   bench->add_flag("--colour-passes", colour_passes,
                   "give the synthetic G-buffer DiffCol and GlossCol passes the material names");
-  bench->add_option("--tolerance", tolerance, "as for render: skip provably negligible work")
+  bench
+      ->add_option("--tolerance", bench_tolerances,
+                   "as for render: skip provably negligible work; without --mode, a list "
+                   "(1e-4,1e-3) adds precise and fast rows for each")
+      ->delimiter(',')
       ->check(CLI::Range(0.0, 1.0));
-  bench->add_option("--mode", mode_name, "reference, precise or fast");
-  bench->add_option("--repeat", repeat, "timed runs")->check(CLI::Range(1, 100000));
+  CLI::Option* bench_mode =
+      bench->add_option("--mode", mode_name, "only this mode (default: every mode)");
+  bench->add_option("--repeat", repeat, "rounds (default: until 101 or the --budget is spent)")
+      ->check(CLI::Range(1, 100000));
+  bench->add_option("--budget", budget, "seconds of timed rounds (at least 7) without --repeat")
+      ->check(CLI::NonNegativeNumber);
   bench->add_flag("--json", json, "print one JSON object");
+  bench->add_option("--plot", plot_path,
+                    "also draw time against error into this PNG (python3 with matplotlib)");
 
   phongcl::Limits limits;
   add_limit_options(render, limits);
@@ -396,7 +753,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& version) {
     return app.exit(version);
   } catch (const CLI::ParseError& error) {
-    std::cerr << "phongcl: " << error.what()
+    const std::string unknown = unknown_option_message(app, argc, argv);
+    std::cerr << "phongcl: " << (unknown.empty() ? std::string(error.what()) : unknown)
               << " (see phongcl " + std::string(argc >= 2 && argv[1][0] != '-' ? argv[1] : "") +
                      " --help)\n";
     return 1;
@@ -547,8 +905,32 @@ int main(int argc, char** argv) {
             phongcl::load_gbuffer(gbuffer_path, limits, phongcl::colour_passes_used(input.scene));
         input.name = gbuffer_path;
       }
+      if (bench_mode->count() > 0 && bench_tolerances.size() > 1) {
+        throw phongcl::Error("bench: with --mode, give one --tolerance");
+      }
+      if (!plot_path.empty()) check_plot_output(plot_path, {gbuffer_path, scene_path});
       phongcl::Context context = open_context(device);
-      run_bench(context, input, mode, tolerance, repeat, json);
+      std::vector<BenchRow> rows =
+          bench_rows(context.device(), input,
+                     bench_mode->count() > 0 ? std::optional<phongcl::Mode>(mode) : std::nullopt,
+                     bench_tolerances);
+      BenchPlan plan;
+      plan.repeat = repeat;
+      plan.budget = budget;
+      const int rounds = measure_rows(context, input, rows, plan);
+      const nlohmann::json table = bench_json(input, context, rows, rounds);
+      if (json) {
+        std::cout << (bench_mode->count() > 0 ? bench_one_mode_json(input, context, rows[0], rounds)
+                                              : table)
+                         .dump(2)
+                  << "\n";
+      } else {
+        print_bench_table(input, context, rows, rounds);
+      }
+      if (!plot_path.empty()) {
+        draw_plot(table, plot_path);
+        if (!json) std::printf("wrote %s\n", plot_path.c_str());
+      }
       return 0;
     }
   } catch (const phongcl::Error& error) {
