@@ -9,8 +9,16 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(PHONGCL_WERROR "Treat compiler warnings as errors" OFF)
-option(PHONGCL_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(PHONGCL_BUILD_BENCH "Build the Google Benchmark sweep" ON)
+# The tests and benchmarks are built where their libraries are (scripts/install-deps.sh
+# --all); the library, the tool and the demo need neither (scripts/install-deps.sh).
+find_package(GTest QUIET)       # googletest / libgtest-dev
+find_package(benchmark QUIET)   # libbenchmark-dev
+option(PHONGCL_BUILD_TESTS "Build the GoogleTest suite" ${GTest_FOUND})
+option(PHONGCL_BUILD_BENCH "Build the Google Benchmark sweep" ${benchmark_FOUND})
+if(NOT PHONGCL_BUILD_TESTS OR NOT PHONGCL_BUILD_BENCH)
+  message(STATUS "Without GoogleTest or Google Benchmark: tests ${PHONGCL_BUILD_TESTS}, "
+                 "benchmarks ${PHONGCL_BUILD_BENCH} (scripts/install-deps.sh --all installs them)")
+endif()
 option(PHONGCL_SANITIZE "Build everything with AddressSanitizer and UBSan" OFF)
 option(PHONGCL_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)
 if(PHONGCL_SANITIZE OR PHONGCL_FUZZ)
@@ -39,11 +47,15 @@ find_package(OpenCLHeadersCpp REQUIRED)                 # opencl-clhpp-headers
 find_path(OpenImageIO_INCLUDE_DIR OpenImageIO/imageio.h REQUIRED)
 find_library(OpenImageIO_LIBRARY OpenImageIO REQUIRED)
 find_library(OpenImageIO_Util_LIBRARY OpenImageIO_Util REQUIRED)
-find_package(Imath CONFIG REQUIRED)                     # libimath-dev, with OpenImageIO
+# Imath (libimath-dev, with OpenImageIO) the same way: its CMake config also imports the
+# Python bindings, whose missing library it reports in a block of warnings.
+find_path(Imath_INCLUDE_DIR Imath/half.h REQUIRED)
+find_library(Imath_LIBRARY NAMES Imath-3_1 Imath REQUIRED)
 add_library(OpenImageIO::OpenImageIO INTERFACE IMPORTED)
-target_include_directories(OpenImageIO::OpenImageIO INTERFACE ${OpenImageIO_INCLUDE_DIR})
+target_include_directories(OpenImageIO::OpenImageIO
+  INTERFACE ${OpenImageIO_INCLUDE_DIR} ${Imath_INCLUDE_DIR})
 target_link_libraries(OpenImageIO::OpenImageIO
-  INTERFACE ${OpenImageIO_LIBRARY} ${OpenImageIO_Util_LIBRARY} Imath::Imath)
+  INTERFACE ${OpenImageIO_LIBRARY} ${OpenImageIO_Util_LIBRARY} ${Imath_LIBRARY})
 find_package(nlohmann_json 3 CONFIG REQUIRED)           # nlohmann-json3-dev
 find_package(CLI11 CONFIG REQUIRED)                     # libcli11-dev
 find_package(Threads REQUIRED)

@@ -10,7 +10,7 @@
 # with a random seed: use that to look for new bugs, not to gate a commit.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/install-deps.sh
+scripts/install-deps.sh --all
 declare -A runs=([scene]="${FUZZ_RUNS_SCENE:-500000}" [gbuffer]="${FUZZ_RUNS_GBUFFER:-50000}")
 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
   -DPHONGCL_FUZZ=ON -DPHONGCL_BUILD_BENCH=OFF  # -Werror is the gcc build's (scripts/test.sh)

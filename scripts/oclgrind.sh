@@ -6,7 +6,7 @@
 # "Oclgrind Simulator", a CPU device with fp64, which the default device choice picks.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/install-deps.sh
+scripts/install-deps.sh --all
 build="${BUILD_DIR:-build}"
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DPHONGCL_WERROR=ON
 cmake --build "$build" -j "$(nproc)" --target phongcl_variants

@@ -3,7 +3,7 @@
 # and runs the whole test suite there. Any sanitizer report fails the run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/install-deps.sh
+scripts/install-deps.sh --all
 # detect_leaks=0: LeakSanitizer reports allocations that PoCL and its LLVM keep for the life
 #   of the process (the compiler's global state, the ICD loader's platform list); they are
 #   not ours and are never freed by design. Leaks of our own objects are covered by the

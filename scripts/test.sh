@@ -3,7 +3,8 @@
 # run the whole test suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/install-deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPHONGCL_WERROR=ON
+scripts/install-deps.sh --all
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPHONGCL_WERROR=ON -DPHONGCL_BUILD_TESTS=ON \
+  -DPHONGCL_BUILD_BENCH=ON  # on: a missing package fails here, not as tests left out
 cmake --build build -j "$(nproc)"
 ctest --test-dir build --output-on-failure -j "$(nproc)"
