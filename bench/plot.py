@@ -94,7 +94,13 @@ def main():
         axes.text(axes.get_xlim()[0], bound, f" {mode} bound {bound:g}", va="bottom", fontsize=8)
     axes.set_xlabel("whole shade per call (s), median")
     axes.set_ylabel("max relative error against reference")
-    axes.set_title("phongcl modes, plain C++ baselines and Halide: time against error")
+    title = "phongcl modes, plain C++ baselines and Halide: time against error"
+    if args.bench and not args.sweep and not args.ratios:
+        with open(args.bench) as file:
+            data = json.load(file)
+        title = (f"phongcl bench: {data['input']}, {data['lights']} lights, {data['device']}\n"
+                 f"whole-shade median of {data['rounds']} rounds against max relative error")
+    axes.set_title(title, fontsize=10)
     axes.legend(fontsize=7, loc="best")
     figure.tight_layout()
     figure.savefig(args.out, dpi=120)
