@@ -93,7 +93,8 @@ def main():
         axes.axhline(bound, color="grey", linestyle=style, linewidth=0.8)
         axes.text(axes.get_xlim()[0], bound, f" {mode} bound {bound:g}", va="bottom", fontsize=8)
     axes.set_xlabel("seconds per call: whole shade (table, phongcl bench; median); "
-                    "phongcl's kernel in the sweep")
+                    "phongcl's kernel in the sweep" if args.sweep else
+                    "whole shade per call (s), median")
     axes.set_ylabel("max relative error against reference")
     title = "phongcl modes, plain C++ baselines and Halide: time against error"
     if args.bench and not args.sweep and not args.ratios:
