@@ -142,7 +142,7 @@ HELPER realv dot3(vec3v a, vec3v b) {
 
 // v times 2^64 (exact) in lanes whose largest component is subnormal, where ldexp(1, e) or
 // 1 / largest of the scalings below would overflow.
-static inline vec3v scaled_up_if_subnormal(vec3v v) {
+HELPER vec3v scaled_up_if_subnormal(vec3v v) {
   maskv subnormal = fmax(fabs(v.x), fmax(fabs(v.y), fabs(v.z))) < (realv)REAL_MIN;
   return (vec3v){select(v.x, v.x * (real)0x1p+64, subnormal),
                  select(v.y, v.y * (real)0x1p+64, subnormal),

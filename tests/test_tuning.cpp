@@ -218,7 +218,8 @@ TEST(Tuning, InfoAndBenchJsonNameTheIsaClassAndTheSettingsInUse) {
   ASSERT_EQ(info.exit_code, 0) << info.err;
   const DeviceSettings settings = shared_context().settings();
   EXPECT_NE(info.out.find("ISA class " + to_string(settings.isa)), std::string::npos) << info.out;
-  const ToolResult bench = run_tool("bench --synthetic 32x32 --lights 2 --repeat 1 --json", dir);
+  const ToolResult bench =
+      run_tool("bench --synthetic 32x32 --lights 2 --repeat 1 --mode precise --json", dir);
   ASSERT_EQ(bench.exit_code, 0) << bench.err;
   const nlohmann::json out = nlohmann::json::parse(bench.out);
   EXPECT_EQ(out.at("isa_class"), to_string(settings.isa));
