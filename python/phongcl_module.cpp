@@ -22,7 +22,7 @@
 #include <variant>
 #include <vector>
 
-#include "image_file.hpp"  // material_index_from_float: the file readers' rule, not a second one
+#include <cmath>
 
 namespace py = pybind11;
 using namespace py::literals;
@@ -183,7 +183,14 @@ void copy_floats(const py::array& a, const std::vector<float*>& planes) {
 template <typename T>
 std::int32_t material_index(T v) {
   if constexpr (std::is_floating_point_v<T>) {
-    return phongcl::detail::material_index_from_float(static_cast<float>(v));
+    // As the files' reader (host/io/image_io.cpp, material_index), past int32 the
+    // largest, which the shade's own check refuses with the pixel named.
+    const double value = static_cast<double>(v);
+    if (std::isnan(value)) return -1;
+    const double rounded = std::nearbyint(value);
+    if (rounded < 0) return -1;
+    constexpr auto largest = std::numeric_limits<std::int32_t>::max();
+    return rounded >= double(largest) ? largest : std::int32_t(rounded);
   } else if constexpr (sizeof(T) < sizeof(std::int32_t) ||
                        (sizeof(T) == sizeof(std::int32_t) && std::is_signed_v<T>)) {
     return std::int32_t(v);

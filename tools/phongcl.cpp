@@ -581,7 +581,7 @@ std::string plot_python() {
 // and a python with matplotlib to draw it.
 void check_plot_output(const std::string& path, const std::vector<std::string>& inputs) {
   if (!has_extension(path, ".png")) throw phongcl::Error(path + ": --plot writes a .png file");
-  check_output_is_not_input(path, inputs);
+  check_outputs_are_not_inputs({path}, inputs);
   if (plot_python().empty()) {
     throw phongcl::Error(
         "--plot needs python3 with matplotlib (Debian python3-matplotlib, in "
