@@ -173,30 +173,15 @@ IsaClass isa_class_of(const DeviceInfo& device) {
 }
 
 DeviceSettings default_settings(IsaClass isa) {
-  // Measured per class with `phongcl tune` (docs/tuning.md): one register of floats per
-  // work-item where the compiler keeps the helpers' vectors in registers.
+  // Measured per class with `phongcl tune` (docs/tuning.md).
   DeviceSettings settings;
   settings.isa = isa;
   settings.source = "defaults for " + to_string(isa);
-  switch (isa) {
-    case IsaClass::avx512:
-      settings.precise = {16, 64};
-      settings.fast = {16, 64};
-      break;
-    case IsaClass::avx2:
-      settings.precise = {16, 64};
-      settings.fast = {16, 64};
-      break;
-    case IsaClass::sse:
-    case IsaClass::neon:
-      settings.precise = {8, 64};
-      settings.fast = {8, 64};
-      break;
-    case IsaClass::unknown:
-      settings.precise = {16, 64};
-      settings.fast = {16, 64};
-      break;
-  }
+  // avx512, avx2 and unknown: 16 pixels (the settings of old, the fastest on both classes
+  // measured); sse and neon: 8, half of AVX2's registers.
+  const int width = isa == IsaClass::sse || isa == IsaClass::neon ? 8 : 16;
+  settings.precise = {width, 64};
+  settings.fast = {width, 64};
   return settings;
 }
 
