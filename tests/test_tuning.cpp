@@ -190,7 +190,8 @@ TEST(Tuning, AFileThatCannotBeWrittenFailsTheTuneWithOneClearError) {
   std::filesystem::remove_all(dir);
 }
 
-// Every setting the tuner may choose keeps each mode's bound on the stress suite.
+// Every width the tuner may choose keeps each mode's bound on the stress suite (the
+// work-group size changes how the work is shared out, not what a work-item computes).
 class StressAcrossSettings : public ::testing::TestWithParam<KernelSettings> {};
 
 TEST_P(StressAcrossSettings, EveryBoundedCaseStaysWithinItsModesBound) {
@@ -205,8 +206,8 @@ TEST_P(StressAcrossSettings, EveryBoundedCaseStaysWithinItsModesBound) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Candidates, StressAcrossSettings,
-                         ::testing::Values(KernelSettings{4, 16}, KernelSettings{8, 128},
-                                           KernelSettings{16, 32}),
+                         // 16 pixels: the stress suite itself (the default).
+                         ::testing::Values(KernelSettings{4, 16}, KernelSettings{8, 128}),
                          [](const ::testing::TestParamInfo<KernelSettings>& candidate) {
                            return std::to_string(candidate.param.pixels_per_work_item) +
                                   "_pixels_x_" + std::to_string(candidate.param.work_group_size);
