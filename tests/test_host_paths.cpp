@@ -60,11 +60,13 @@ TEST(SceneKeys, AKeyGivenTwiceIsRefusedAtEveryDepth) {
   const std::vector<Case> cases = {
       {"in a material (the second)", scene_text("", R"(, "shininess": 9)"), "shininess"},
       {"in a light (the second)", scene_text("", "", R"(, "intensity": [2, 2, 2])"), "intensity"},
-      {"in an object inside a light's array", scene_text("", "", "", R"([{"x": 1, "x": 2}, 0, 0])"),
-       "x"},
       // After the nested objects have closed: the top level's keys are still its own.
       {"at the top level, after the lights", scene_text(R"(, "observer": [1, 1, 1])"), "observer"},
   };
+  // An object where a number belongs is refused as such, in file order, before its keys
+  // are read (the reader is one pass).
+  EXPECT_EQ(refusal(scene_text("", "", "", R"([{"x": 1, "x": 2}, 0, 0])")),
+            "s.json: lights[1].position[0] must be a number (got object)");
   for (const Case& c : cases) {
     const std::string message = refusal(c.text);
     EXPECT_EQ(message.rfind("s.json: ", 0), 0u) << c.where << ": " << message;
