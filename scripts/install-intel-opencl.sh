@@ -58,8 +58,10 @@ if [[ -e $prefix && ! -e $marker ]]; then
   exit 1
 fi
 if [[ ! -x $prefix/bin/pip ]]; then
-  /usr/bin/python3 -m venv "$prefix"
+  # The marker first: an install stopped half-way is still ours to finish or remove.
+  mkdir -p "$prefix"
   touch "$marker"
+  /usr/bin/python3 -m venv "$prefix"
 fi
 # The wheels are kept in a download folder of this script's (pip's own cache keeps
 # nothing where the index says not to), so that a reinstall reads no network.
