@@ -274,8 +274,7 @@ struct Context::Impl {
     std::size_t pixel_count = 0;
     std::size_t padded_count = 0;
     std::size_t channel_count = 0;
-    std::size_t vector_width = 1;  // pixels per work-item
-    std::size_t row_stride = 0;    // pixels per row on the device: width padded to vectors
+    std::size_t row_stride = 0;  // pixels per row on the device: width padded to vectors
     cl::Buffer position[3], normal[3], material, lights, shapes, materials, ambient, out;
     cl::Buffer colour_factors[3][3];  // [kind][channel]; job.lights where unused
     ColourFactors factors;
@@ -435,7 +434,6 @@ Context::Impl::Job Context::Impl::lay_out(const GBuffer& gbuffer,
                                           const ShadeOptions& options) const {
   Job job;
   job.settings = settings_for_mode(options.mode);
-  job.vector_width = std::size_t(job.settings.pixels_per_work_item);
   job.pixel_count = gbuffer.pixel_count();
   job.row_stride = padded_row_pixels(gbuffer.width, job.settings);
   job.padded_count = job.row_stride * std::size_t(gbuffer.height);
@@ -560,7 +558,8 @@ void Context::Impl::bind_arguments(Job& job, const PackedScene& packed, const Sc
   k.setArg(kLightShapes, job.shapes);
   k.setArg(kTileLightOffsets, job.tile_light_offsets);
   k.setArg(kTileLights, job.tile_lights);
-  k.setArg(kRowVectors, static_cast<cl_int>(job.row_stride / job.vector_width));
+  k.setArg(kRowVectors,
+           static_cast<cl_int>(job.row_stride / std::size_t(job.settings.pixels_per_work_item)));
   k.setArg(kTilesX, cl_int{job.tiles.tiles_x});
   k.setArg(kTileShift, cl_int{job.tiles.tile_shift});
   k.setArg(kMaterials, job.materials);
@@ -634,7 +633,8 @@ cl::Event Context::Impl::enqueue(const cl::CommandQueue& queue, const Job& job) 
   try {
     // Work-groups of the device's size (see settings_of), the global size rounded up to whole
     // groups; the kernel idles the extra work-items.
-    const std::size_t work_items = job.padded_count / job.vector_width;
+    const std::size_t work_items =
+        job.padded_count / std::size_t(job.settings.pixels_per_work_item);
     const std::size_t group = job.work_group_size;
     queue.enqueueNDRangeKernel(job.kernel, cl::NullRange,
                                cl::NDRange((work_items + group - 1) / group * group),
