@@ -15,6 +15,7 @@
 #include <phongcl/context.hpp>
 #include <phongcl/error.hpp>
 #include <phongcl/scenes.hpp>
+#include <phongcl/testing/measure.hpp>  // median, as the benchmarks take it
 #include <phongcl/tuning.hpp>
 #include <set>
 #include <sstream>
@@ -132,11 +133,6 @@ void store(const std::string& path, const DeviceInfo& device, const DeviceSettin
     out.close();
     if (!out) throw Error(path + ": cannot write the tuning file");
   });
-}
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  return values[values.size() / 2];
 }
 
 }  // namespace
