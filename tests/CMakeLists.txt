@@ -45,9 +45,14 @@ add_dependencies(phongcl_tests phongcl_fault_probe)
 add_library(phongcl_full_disk_shim MODULE full_disk_shim.cpp)
 target_link_libraries(phongcl_full_disk_shim PRIVATE ${CMAKE_DL_LIBS})
 add_dependencies(phongcl_tests phongcl_full_disk_shim)
+# ... and a thread that blocks no signal, started before main (as OpenBLAS starts its own).
+add_library(phongcl_early_thread_shim MODULE early_thread_shim.cpp)
+target_link_libraries(phongcl_early_thread_shim PRIVATE Threads::Threads)
+add_dependencies(phongcl_tests phongcl_early_thread_shim)
 target_compile_definitions(phongcl_tests PRIVATE
   PHONGCL_FAULT_PROBE="$<TARGET_FILE:phongcl_fault_probe>"
-  PHONGCL_FULL_DISK_SHIM="$<TARGET_FILE:phongcl_full_disk_shim>")
+  PHONGCL_FULL_DISK_SHIM="$<TARGET_FILE:phongcl_full_disk_shim>"
+  PHONGCL_EARLY_THREAD_SHIM="$<TARGET_FILE:phongcl_early_thread_shim>")
 gtest_discover_tests(phongcl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # The installed package works for a consumer that knows only docs/api.md.

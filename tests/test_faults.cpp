@@ -9,11 +9,13 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "test_helpers.hpp"
 #include "tool_run.hpp"
@@ -148,22 +150,54 @@ std::vector<std::string> temporaries_in(const fs::path& dir) {
   return names;
 }
 
-class Signals : public Faults, public ::testing::WithParamInterface<int> {};
+// A signal, and whether a thread that blocks no signal runs from before main (as libraries
+// start them: tests/early_thread_shim.cpp), so that the signal may reach a thread the
+// program did not start.
+struct SignalCase {
+  int signal;
+  bool early_thread;
+};
+
+class Signals : public Faults, public ::testing::WithParamInterface<SignalCase> {};
 
 // A signal while a frame is being written: the tool ends by that signal (exit status
 // 128 + n in a shell) and leaves no temporary; the frames it finished are whole.
 TEST_P(Signals, EndTheRenderWithoutTemporaries) {
   write_sequence_inputs(dir_);
   const std::string out = (full_ / "o_%04d.exr").string();
+  // Everything the child needs, made before the fork (a child of a threaded process may
+  // only make async-signal-safe calls).
+  const std::string err_path = (capture_ / "err.txt").string(), gbuffer = path("g.exr"),
+                    scene = path("s.json");
+  const char* const args[] = {PHONGCL_TOOL_PATH, "render", "--gbuffer", gbuffer.c_str(), "--scene",
+                              scene.c_str(),     "--out",  out.c_str(), "--frames",      "1-40",
+                              "--compression",   "none",   nullptr};
+  std::vector<std::string> environment;
+  const bool early = GetParam().early_thread;
+  for (char** variable = environ; *variable != nullptr; ++variable) {
+    const std::string entry = *variable;
+    if (!early || (entry.rfind("LD_PRELOAD=", 0) != 0 && entry.rfind("ASAN_OPTIONS=", 0) != 0))
+      environment.push_back(entry);
+  }
+  if (early) {
+    const char* preload = std::getenv("LD_PRELOAD");
+    environment.push_back(std::string("LD_PRELOAD=") + PHONGCL_EARLY_THREAD_SHIM +
+                          (preload ? std::string(":") + preload : ""));
+    // Under ASan (scripts/sanitize.sh) a preloaded library must be allowed to come first.
+    const char* asan = std::getenv("ASAN_OPTIONS");
+    environment.push_back(std::string("ASAN_OPTIONS=") + (asan ? std::string(asan) + ":" : "") +
+                          "verify_asan_link_order=0");
+  }
+  std::vector<char*> envp;
+  for (std::string& entry : environment) envp.push_back(entry.data());
+  envp.push_back(nullptr);
   const pid_t child = ::fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
-    const int err = ::open((capture_ / "err.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int null = ::open("/dev/null", O_WRONLY);
     if (err < 0 || null < 0 || ::dup2(err, 2) < 0 || ::dup2(null, 1) < 0) std::_Exit(126);
-    ::execl(PHONGCL_TOOL_PATH, PHONGCL_TOOL_PATH, "render", "--gbuffer", path("g.exr").c_str(),
-            "--scene", path("s.json").c_str(), "--out", out.c_str(), "--frames", "1-40",
-            "--compression", "none", static_cast<char*>(nullptr));
+    ::execve(PHONGCL_TOOL_PATH, const_cast<char* const*>(args), envp.data());
     std::_Exit(127);
   }
   // The signal goes as soon as a temporary is there (polled every 0.2 ms).
@@ -174,12 +208,12 @@ TEST_P(Signals, EndTheRenderWithoutTemporaries) {
     seen = !temporaries_in(full_).empty();
     if (!seen) std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
-  ::kill(child, GetParam());
+  ::kill(child, GetParam().signal);
   int status = 0;
   ASSERT_EQ(::waitpid(child, &status, 0), child);
   ASSERT_TRUE(seen) << "no temporary file was ever seen: " << file_bytes(capture_ / "err.txt");
   ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
-  EXPECT_EQ(WTERMSIG(status), GetParam());
+  EXPECT_EQ(WTERMSIG(status), GetParam().signal);
   EXPECT_EQ(temporaries_in(full_), std::vector<std::string>{});
   const Image reference = shared_context().shade(load_gbuffer(path("g.exr")),
                                                  load_scene(path("s.json")), Mode::precise);
@@ -189,11 +223,16 @@ TEST_P(Signals, EndTheRenderWithoutTemporaries) {
   }
 }
 
-std::string signal_name(const ::testing::TestParamInfo<int>& param_info) {
-  return sigabbrev_np(param_info.param);
+std::string signal_name(const ::testing::TestParamInfo<SignalCase>& param_info) {
+  return std::string(sigabbrev_np(param_info.param.signal)) +
+         (param_info.param.early_thread ? "_early_thread" : "");
 }
 
-INSTANTIATE_TEST_SUITE_P(Faults, Signals, ::testing::Values(SIGINT, SIGTERM, SIGHUP), signal_name);
+INSTANTIATE_TEST_SUITE_P(Faults, Signals,
+                         ::testing::Values(SignalCase{SIGINT, false}, SignalCase{SIGTERM, false},
+                                           SignalCase{SIGHUP, false}, SignalCase{SIGINT, true},
+                                           SignalCase{SIGTERM, true}, SignalCase{SIGHUP, true}),
+                         signal_name);
 
 // The pid of a process that has ended (and been reaped).
 pid_t gone_process() {

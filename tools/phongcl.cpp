@@ -1,11 +1,13 @@
 // The phongcl command-line tool (docs/cli.md): demo, render, bench, info.
-#include <pthread.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -85,35 +87,47 @@ void prepare_outputs(const std::vector<std::string>& outputs,
   phongcl::remove_temporaries(run_outputs);
 }
 
-// SIGINT, SIGTERM and SIGHUP (those not ignored, as nohup ignores SIGHUP) are blocked in
-// every thread, this one first, before any other starts, and taken by one thread, which
-// removes this process's temporaries beside the outputs and then ends the process by the
-// same signal (exit status 128 + its number, as without it).
+// The signal handler's end of a pipe to the thread that ends the process.
+int signal_pipe[2] = {-1, -1};
+
+extern "C" void forward_signal(int signal) {
+  const int saved_errno = errno;
+  const unsigned char number = static_cast<unsigned char>(signal);
+  [[maybe_unused]] const ssize_t written = ::write(signal_pipe[1], &number, 1);
+  errno = saved_errno;
+}
+
+// SIGINT, SIGTERM and SIGHUP (those not ignored, as nohup ignores SIGHUP) are caught by a
+// handler in whichever thread they reach, not blocked and waited for: libraries start
+// threads before main that block nothing (OpenBLAS's, where it is the BLAS), and such a
+// thread would take the signal and end the process at once. The handler tells one thread,
+// which removes this process's temporaries beside the outputs and then ends the process by
+// the same signal (exit status 128 + its number, as without it).
 void end_on_signals_without_temporaries() {
-  sigset_t signals;
-  sigemptyset(&signals);
-  for (const int signal : {SIGINT, SIGTERM, SIGHUP}) {
-    struct sigaction action {};
-    if (::sigaction(signal, nullptr, &action) == 0 && action.sa_handler != SIG_IGN) {
-      sigaddset(&signals, signal);
-    }
-  }
-  ::pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  std::thread([signals] {
-    int signal = 0;
-    while (::sigwait(&signals, &signal) != 0) {
-    }
+  if (::pipe2(signal_pipe, O_CLOEXEC) != 0) return;  // then signals end the process as always
+  std::thread([] {
+    unsigned char number = 0;
+    ssize_t got = 0;
+    do {
+      got = ::read(signal_pipe[0], &number, 1);
+    } while (got < 0 && errno == EINTR);
+    if (got != 1) return;
     {
       std::lock_guard<std::mutex> lock(outputs_mutex);
       phongcl::remove_temporaries(run_outputs, true);
     }
-    std::signal(signal, SIG_DFL);
-    sigset_t one;
-    sigemptyset(&one);
-    sigaddset(&one, signal);
-    ::pthread_sigmask(SIG_UNBLOCK, &one, nullptr);
-    std::raise(signal);
+    std::signal(number, SIG_DFL);
+    std::raise(number);
   }).detach();
+  for (const int signal : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction action {};
+    if (::sigaction(signal, nullptr, &action) != 0 || action.sa_handler == SIG_IGN) continue;
+    action = {};
+    action.sa_handler = forward_signal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESTART;
+    ::sigaction(signal, &action, nullptr);
+  }
 }
 
 // The paths of `pattern` for every frame of `frames`, or `pattern` itself without frames.
@@ -759,7 +773,7 @@ void run_tune(const std::optional<std::string>& device, int rounds) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  end_on_signals_without_temporaries();  // before any thread starts
+  end_on_signals_without_temporaries();  // before this program starts a thread
   // Under mpirun every rank runs this; an error every rank meets alike is printed by
   // rank 0 alone.
   phongcl::tool::MpiJob mpi(argc, argv);
