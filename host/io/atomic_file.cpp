@@ -1,6 +1,8 @@
 // remove_temporaries (phongcl/io.hpp): the temporaries of write_atomically (atomic_file.hpp)
 // that a process left behind.
 
+#include "atomic_file.hpp"
+
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/file.h>
@@ -11,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <phongcl/io.hpp>
 #include <set>
 #include <string>
@@ -59,6 +62,13 @@ bool left_over(const std::string& path, pid_t pid) {
 
 }  // namespace
 
+namespace detail {
+TemporaryGate& temporary_gate() {
+  static TemporaryGate gate;
+  return gate;
+}
+}  // namespace detail
+
 std::size_t remove_temporaries(const std::vector<std::string>& outputs, bool this_process) {
   namespace fs = std::filesystem;
   std::map<fs::path, std::set<std::string>> finals;  // by directory
@@ -67,6 +77,11 @@ std::size_t remove_temporaries(const std::vector<std::string>& outputs, bool thi
     if (path.filename().empty()) continue;
     fs::path dir = path.parent_path();
     finals[dir.empty() ? fs::path(".") : dir].insert(path.filename().string());
+  }
+  if (this_process) {  // no temporary may be created after the directories are read
+    detail::TemporaryGate& gate = detail::temporary_gate();
+    std::lock_guard<std::mutex> guard(gate.mutex);
+    gate.closed = true;
   }
   const pid_t self = ::getpid();
   std::size_t removed = 0;

@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <mutex>
 #include <phongcl/error.hpp>
 #include <string>
 #include <system_error>
@@ -64,20 +65,44 @@ inline void write_bytes(const std::string& path, const std::string& temp, const 
   if (::close(fd) != 0) fail(errno);
 }
 
-// Checks the output directory, calls `write(temporary_path)`, then renames the temporary file
-// onto `path`. If `write` throws or the rename fails, the temporary file is removed and the
-// exception propagates; `path` is then untouched. The temporary is created first (never over
-// an existing file) and holds an flock while it is written, which tells remove_temporaries
-// of another process that it is in use.
+// Temporaries are created only while this is open: remove_temporaries(outputs, true), for a
+// process ending on a signal, closes it before it looks for them, so that none is created
+// after it looked (atomic_file.cpp).
+struct TemporaryGate {
+  std::mutex mutex;
+  bool closed = false;
+};
+TemporaryGate& temporary_gate();
+
+// The name a writer opens the temporary `temp`, open as `fd`, by: /proc/self/fd/<fd>, the
+// file itself, where the system has it. Once remove_temporaries has unlinked `temp`, a writer
+// that opens its file only then (OpenImageIO opens by name, creating what is not there)
+// writes into the unlinked file instead of creating `temp` again.
+inline std::string reopen_name(int fd, const std::string& temp) {
+  static const bool proc_fd = std::filesystem::is_directory("/proc/self/fd");
+  return proc_fd ? "/proc/self/fd/" + std::to_string(fd) : temp;
+}
+
+// Checks the output directory, calls `write(target)` with the name to open the temporary file
+// by (reopen_name), then renames the temporary file onto `path`. If `write` throws or the
+// rename fails, the temporary file is removed and the exception propagates; `path` is then
+// untouched. The temporary is created first (never over an existing file) and holds an flock
+// while it is written, which tells remove_temporaries of another process that it is in use.
 template <class WriteFunction>
 void write_atomically(const std::string& path, WriteFunction&& write) {
   require_output_directory(path);
   const std::string temp = temporary_sibling(path);
-  const int lock = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  int lock = -1;
+  {
+    TemporaryGate& gate = temporary_gate();
+    std::lock_guard<std::mutex> guard(gate.mutex);
+    if (gate.closed) throw Error(path + ": not written (the process is ending)");
+    lock = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  }
   if (lock < 0) throw Error(path + ": cannot write (" + std::strerror(errno) + ")");
   ::flock(lock, LOCK_EX);
   try {
-    write(temp);
+    write(reopen_name(lock, temp));
     std::error_code ec;
     std::filesystem::rename(temp, path, ec);
     if (ec) throw Error(path + ": cannot move the written file into place (" + ec.message() + ")");

@@ -86,8 +86,8 @@ void write_8bit(const Image& image, const std::string& path, float exposure) {
   spec.attribute("oiio:ColorSpace", "sRGB");  // tags the file (PNG sRGB chunk) as what it is
   detail::require_output_directory(path);     // before the encoding's time and memory
   const std::vector<unsigned char> bytes = encode_8bit(path, spec, pixels.data());
-  detail::write_atomically(path, [&](const std::string& temp) {
-    detail::write_bytes(path, temp, bytes.data(), bytes.size());
+  detail::write_atomically(path, [&](const std::string& target) {
+    detail::write_bytes(path, target, bytes.data(), bytes.size());
   });
 }
 
@@ -296,10 +296,10 @@ void write_float_exr_strips(const std::string& path, int width, int height,
   // OpenImageIO stamps EXR files with the current time unless DateTime is set; an empty value
   // writes none, so the same image always gives the same bytes (outputs can be compared by hash).
   spec.attribute("DateTime", "");
-  write_atomically(path, [&](const std::string& temp) {
-    auto out = OIIO::ImageOutput::create(temp);
+  write_atomically(path, [&](const std::string& target) {
+    auto out = OIIO::ImageOutput::create(path);  // the format from the name's extension
     if (!out) throw Error(path + ": cannot write (" + detail::one_line(OIIO::geterror()) + ")");
-    if (!out->open(temp, spec)) {
+    if (!out->open(target, spec)) {
       throw Error(path + ": cannot write (" + detail::one_line(out->geterror()) + ")");
     }
     // Strip by strip: one strip of interleaved pixels at a time.

@@ -652,8 +652,8 @@ Scene load_scene(const std::string& path, const Limits& limits) {
 void save_scene(const Scene& scene, const std::string& path) {
   // NaN cannot be written as JSON, and an invalid scene would not load back.
   validate_scene(scene, path);
-  detail::write_atomically(path, [&](const std::string& temp) {
-    std::ofstream file(temp, std::ios::binary);
+  detail::write_atomically(path, [&](const std::string& target) {
+    std::ofstream file(target, std::ios::binary);
     std::string out = "{\n  ";
     append_triple(out, "observer", scene.observer);
     out += ",\n  ";

@@ -127,8 +127,8 @@ void store(const std::string& path, const DeviceInfo& device, const DeviceSettin
   entry["fast"] = to_json(settings.fast);
   kept.push_back(entry);
   file["devices"] = kept;
-  detail::write_atomically(path, [&](const std::string& temp) {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+  detail::write_atomically(path, [&](const std::string& target) {
+    std::ofstream out(target, std::ios::binary | std::ios::trunc);
     out << file.dump(2) << '\n';
     out.close();
     if (!out) throw Error(path + ": cannot write the tuning file");

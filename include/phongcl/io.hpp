@@ -62,7 +62,9 @@ PHONGCL_API Image load_image(const std::string& path, const Limits& limits = {})
 // ends while writing. This removes those beside `outputs` that belong to a process that is
 // gone and that no process holds locked, or else (`this_process`) this process's own, for
 // a program about to end on a signal (not async-signal-safe: call it from a thread that
-// waits for the signal). Other files are never touched. Returns how many it removed.
+// waits for the signal); from then on this process writes no output (a save throws Error),
+// so that no temporary appears after they were removed. Other files are never touched.
+// Returns how many it removed.
 PHONGCL_API std::size_t remove_temporaries(const std::vector<std::string>& outputs,
                                            bool this_process = false);
 
