@@ -197,6 +197,8 @@ TEST_P(Signals, EndTheRenderWithoutTemporaries) {
     const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int null = ::open("/dev/null", O_WRONLY);
     if (err < 0 || null < 0 || ::dup2(err, 2) < 0 || ::dup2(null, 1) < 0) std::_Exit(126);
+    // Not ignored, as a shell's background job ignores SIGINT: the tool would keep it so.
+    for (const int signal : {SIGINT, SIGTERM, SIGHUP}) ::signal(signal, SIG_DFL);
     ::execve(PHONGCL_TOOL_PATH, const_cast<char* const*>(args), envp.data());
     std::_Exit(127);
   }
