@@ -95,6 +95,7 @@ add_library(phongcl_objects OBJECT
   host/shading/context.cpp
   host/opencl/queue_pool.cpp
   host/shading/async.cpp
+  host/shading/bands.cpp
   host/shading/device_group.cpp
   host/shading/sequence.cpp
   host/shading/shade_to_exr.cpp

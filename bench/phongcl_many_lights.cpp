@@ -88,10 +88,11 @@ int main(int argc, char** argv) {
       options.width = options.height = size;
       options.light_count = lights;
       const phongcl::SceneAndGBuffer input = phongcl::make_light_field(options);
-      phongcl::ShadeStats stats;
       phongcl::ShadeOptions with_stats;
-      with_stats.stats = &stats;
-      const phongcl::Image image = context.shade(input.gbuffer, input.scene, with_stats);
+      with_stats.collect_stats = true;
+      phongcl::Image image;
+      const phongcl::ShadeStats stats =
+          context.shade(input.gbuffer, input.scene, with_stats, image);
       std::vector<double> whole;
       for (int r = 0; r < repeat; ++r) {
         const auto start = std::chrono::steady_clock::now();

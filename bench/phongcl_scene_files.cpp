@@ -99,14 +99,15 @@ nlohmann::json job_row(phongcl::Context& context, int lights, int size, const st
   phongcl::Image image;
   phongcl::ShadeStats stats;
   phongcl::ShadeOptions options;
-  options.stats = &stats;
+  options.collect_stats = true;
   const auto start = std::chrono::steady_clock::now();
   const double scene_s = timed([&] { scene = phongcl::load_scene(scene_file, limits); }).first;
   const double gbuffer_s =
       timed([&] {
         gbuffer = phongcl::load_gbuffer(gbuffer_file, limits, phongcl::colour_passes_used(scene));
       }).first;
-  const double shade_s = timed([&] { image = context.shade(gbuffer, scene, options); }).first;
+  const double shade_s =
+      timed([&] { stats = context.shade(gbuffer, scene, options, image); }).first;
   const double save_s = timed([&] { phongcl::save_image(image, out_file); }).first;
   const double whole =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -63,7 +63,8 @@ Timing time_phongcl(phongcl::Context& context, const phongcl::SceneAndGBuffer& i
                     phongcl::Mode mode, double tolerance, int repeat, bool zero_copy = true) {
   Timing timing;
   phongcl::ShadeOptions options = shade_options(mode, tolerance, zero_copy);
-  options.stats = &timing.stats;
+  options.collect_stats = true;  // the pairs and the cull time, from one shade of its own
+  timing.stats = context.shade(input.gbuffer, input.scene, options, timing.image);
   std::vector<double> seconds =
       context.time_shade(input.gbuffer, input.scene, options, repeat + 1, &timing.image);
   seconds.erase(seconds.begin());  // the first run builds the program

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -21,8 +22,6 @@
 #include <utility>
 #include <variant>
 #include <vector>
-
-#include <cmath>
 
 namespace py = pybind11;
 using namespace py::literals;
@@ -389,12 +388,12 @@ py::object shade(Shader& shader, const phongcl::GBuffer& gbuffer, const phongcl:
                  const std::string& mode, double tolerance, bool aov, const std::string& culling,
                  bool with_stats) {
   phongcl::ShadeOptions options = shade_options(mode, tolerance, aov, culling);
-  phongcl::ShadeStats stats;
-  if (with_stats) options.stats = &stats;
+  options.collect_stats = with_stats;
   phongcl::Image image;
+  phongcl::ShadeStats stats;
   {
     py::gil_scoped_release release;
-    image = shader.shade(gbuffer, scene, options);
+    stats = shader.shade(gbuffer, scene, options, image);
   }
   return shade_result(std::move(image), with_stats ? py::cast(stats) : py::none());
 }
@@ -761,8 +760,7 @@ PYBIND11_MODULE(_phongcl, m) {
          const std::string& mode, int repeat, bool with_stats) {
         py::gil_scoped_release release;
         phongcl::ShadeOptions options = shade_options(mode, 0, false, "automatic");
-        phongcl::ShadeStats stats;
-        if (with_stats) options.stats = &stats;
+        options.collect_stats = with_stats;
         std::vector<double> seconds;
         for (int i = 0; i < repeat; ++i) {
           const auto start = std::chrono::steady_clock::now();

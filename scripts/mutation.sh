@@ -72,7 +72,7 @@ mutations=(
   "a shared G-buffer not read again for a later frame's pass|host/shading/sequence.cpp|return gbuffer_->colour_passes.count(pass) == 0;|return gbuffer_->colour_passes.count(pass) != 0;|SequenceFrames.OneGBuffer*"
   "a sequence's G-buffers read without its limits|host/shading/sequence.cpp|std::make_shared<const GBuffer>(load_gbuffer(gbuffer_path, sequence_.limits, passes));|std::make_shared<const GBuffer>(load_gbuffer(gbuffer_path, {}, passes));|SequenceFrames.TheLimits*:ToolFrames.TheLimits*"
   "frame statistics written to the caller's, not per frame|host/shading/sequence.cpp|if (shade.stats != nullptr) shade.stats = &frame_stats;|if (shade.stats == nullptr) shade.stats = &frame_stats;|SequenceFrames.EachFrame*:ToolFrames.EveryFrame*"
-  "bands' evaluated pairs not summed|host/shading/band_stats.hpp|total.pairs_evaluated += band.pairs_evaluated;|total.pairs_evaluated = band.pairs_evaluated;|BandStats.*"
+  "bands' evaluated pairs not summed|host/shading/bands.cpp|total.pairs_evaluated += band.pairs_evaluated;|total.pairs_evaluated = band.pairs_evaluated;|BandStats.*"
   "a device group's statistics not reset per shade|host/shading/device_group.cpp|if (options.stats != nullptr) *options.stats = ShadeStats{};||BandStats.ADeviceGroup*"
   "banded output from a file reads no colour passes|host/shading/shade_to_exr.cpp|const std::vector<std::string> passes = colour_passes_used(scene);|const std::vector<std::string> passes;|RendererFiles.ABorderRender*"
   "tool: output checked against the inputs of the first frame only|tools/phongcl.cpp|for (int frame = frames->first; frame <= frames->second; ++frame) {|for (int frame = frames->first; frame <= frames->first; ++frame) {|ToolFrames.AnOutput*"

@@ -25,8 +25,9 @@ TEST(Culling, RangedLightsAreCulledPerTileWithoutChangingTheResult) {
   const SceneAndGBuffer input = ranged_scene(512);
   ShadeStats stats;
   ShadeOptions options;
-  options.stats = &stats;
-  const Image image = shared_context().shade(input.gbuffer, input.scene, options);
+  options.collect_stats = true;
+  Image image;
+  stats = shared_context().shade(input.gbuffer, input.scene, options, image);
   const ErrorStats error = compare_images(image, reference_shade(input.gbuffer, input.scene));
   EXPECT_LE(error.max_relative, relative_bound(Mode::precise));
   EXPECT_GT(stats.pairs_total, 0u);
@@ -47,8 +48,9 @@ TEST(Culling, LightsBehindEverySurfaceOfATileAreCulled) {
   for (int m = 0; m < 20; ++m) scene.lights.push_back({{float(m) * 0.3f, 1, -0.5f}, {1, 1, 1}, 0});
   ShadeStats stats;
   ShadeOptions options;
-  options.stats = &stats;
-  const Image image = shared_context().shade(floor, scene, options);
+  options.collect_stats = true;
+  Image image;
+  stats = shared_context().shade(floor, scene, options, image);
   EXPECT_EQ(stats.pairs_evaluated, 0u);
   EXPECT_EQ(stats.pairs_total, 20u * floor.pixel_count());
   EXPECT_LE(compare_images(image, reference_shade(floor, scene)).max_relative, 1e-6);
@@ -66,9 +68,10 @@ TEST(Culling, LightsBarelyInFrontOfEverySurfaceAreKept) {
   StressCase c = *found;
   ShadeStats stats;
   ShadeOptions options;
-  options.stats = &stats;
+  options.collect_stats = true;
   options.culling = Culling::always;
-  const Image image = shared_context().shade(c.gbuffer, c.scene, options);
+  Image image;
+  stats = shared_context().shade(c.gbuffer, c.scene, options, image);
   EXPECT_EQ(stats.pairs_evaluated, stats.pairs_total);
   EXPECT_LE(compare_images(image, reference_shade(c.gbuffer, c.scene)).max_relative,
             relative_bound(Mode::precise));
@@ -87,10 +90,11 @@ TEST(Culling, BackgroundPixelsAndTilesCostNothing) {
   scene.lights = {{{8, 8, 4}, {1, 1, 1}, 0}, {{0, 0, 0}, {0, 0, 0}, 0}};  // one of zero intensity
   ShadeStats stats;
   ShadeOptions options;
-  options.stats = &stats;
+  options.collect_stats = true;
   options.light_count_aov = true;
   options.culling = Culling::always;  // one light in front: culling would not pay
-  const Image image = shared_context().shade(gbuffer, scene, options);
+  Image image;
+  stats = shared_context().shade(gbuffer, scene, options, image);
   EXPECT_EQ(stats.pairs_total, 256u);      // 256 surface pixels x 1 light: background and the
   EXPECT_EQ(stats.pairs_evaluated, 256u);  // zero-intensity light are not counted
   const float* counts = image.plane(image.channel_index("lightcount"));
@@ -107,11 +111,12 @@ TEST(Culling, AutomaticCullingSkipsThePassWhereItCannotPay) {
   const SceneAndGBuffer input = make_synthetic(synthetic);
   ShadeStats automatic_stats, culled_stats;
   ShadeOptions options;
-  options.stats = &automatic_stats;
-  const Image automatic = shared_context().shade(input.gbuffer, input.scene, options);
-  options.stats = &culled_stats;
+  options.collect_stats = true;
+  Image automatic;
+  automatic_stats = shared_context().shade(input.gbuffer, input.scene, options, automatic);
   options.culling = Culling::always;
-  const Image culled = shared_context().shade(input.gbuffer, input.scene, options);
+  Image culled;
+  culled_stats = shared_context().shade(input.gbuffer, input.scene, options, culled);
   EXPECT_EQ(automatic_stats.pairs_evaluated, automatic_stats.pairs_total);
   EXPECT_LT(culled_stats.pairs_evaluated, culled_stats.pairs_total);
   EXPECT_EQ(automatic_stats.pairs_total, culled_stats.pairs_total);
@@ -137,12 +142,12 @@ TEST(Culling, ToleranceSkipsStayWithinTheToleranceAndSkipMore) {
   const Image truth = reference_shade(input.gbuffer, input.scene);
   std::uint64_t exact_pairs = 0;
   for (double tolerance : {0.0, 1e-4, 1e-2}) {
-    ShadeStats stats;
     ShadeOptions options;
-    options.stats = &stats;
+    options.collect_stats = true;
     options.tolerance = tolerance;
-    const ErrorStats error =
-        compare_images(shared_context().shade(input.gbuffer, input.scene, options), truth);
+    Image image;
+    const ShadeStats stats = shared_context().shade(input.gbuffer, input.scene, options, image);
+    const ErrorStats error = compare_images(image, truth);
     EXPECT_LE(error.max_relative, tolerance + relative_bound(Mode::precise)) << tolerance;
     if (tolerance == 0) {
       exact_pairs = stats.pairs_evaluated;
@@ -201,8 +206,9 @@ TEST(Culling, CulledImagesAreBitIdenticalToUnculledOnes) {
     culled.culling = Culling::always;
     whole.culling = Culling::never;
     ShadeStats stats;
-    culled.stats = &stats;
-    const Image a = shared_context().shade(input.gbuffer, input.scene, culled);
+    culled.collect_stats = true;
+    Image a;
+    stats = shared_context().shade(input.gbuffer, input.scene, culled, a);
     const Image b = shared_context().shade(input.gbuffer, input.scene, whole);
     EXPECT_TRUE(a.planes == b.planes) << to_string(mode);
     EXPECT_LT(stats.pairs_evaluated, stats.pairs_total / 2) << "culling dropped too little to test";

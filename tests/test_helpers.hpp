@@ -17,6 +17,16 @@ inline Context& shared_context() {
   return context;
 }
 
+// The statistics of a shade with `options` and collect_stats (its image dropped); `shader`
+// is a Context or a DeviceGroup.
+template <class Shader>
+ShadeStats shade_stats(Shader& shader, const GBuffer& gbuffer, const Scene& scene,
+                       ShadeOptions options) {
+  options.collect_stats = true;
+  Image image;
+  return shader.shade(gbuffer, scene, options, image);
+}
+
 inline const Mode kAllModes[] = {Mode::reference, Mode::precise, Mode::fast};
 
 // The bounds of docs/model.md (mode_error_bound), and for the reference its one

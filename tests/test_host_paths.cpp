@@ -105,8 +105,10 @@ TEST(ToleranceSkips, ColourPassesSwitchThemOff) {
   auto shade = [&](double tolerance, ShadeStats& stats) {
     ShadeOptions shade_options;
     shade_options.tolerance = tolerance;
-    shade_options.stats = &stats;
-    return shared_context().shade(input.gbuffer, input.scene, shade_options);
+    shade_options.collect_stats = true;
+    Image image;
+    stats = shared_context().shade(input.gbuffer, input.scene, shade_options, image);
+    return image;
   };
   for (const bool diffuse_only : {false, true}) {
     if (diffuse_only) input.scene.materials[0].specular_pass.clear();  // one kind of pass
@@ -160,16 +162,14 @@ SceneAndGBuffer far_into_range_scene() {
 TEST(ToleranceSkips, RangedLightsFarIntoTheirRangeStayWithinTheBoundAtEveryPixel) {
   const SceneAndGBuffer input = far_into_range_scene();
   const GBuffer& g = input.gbuffer;
-  ShadeStats exact;
-  ShadeOptions exact_options;
-  exact_options.stats = &exact;
-  shared_context().shade(g, input.scene, exact_options);
+  const ShadeStats exact = shade_stats(shared_context(), g, input.scene, {});
   for (const double tolerance : {0.003, 0.01, 0.03, 0.1}) {
     ShadeStats stats;
     ShadeOptions options;
     options.tolerance = tolerance;
-    options.stats = &stats;
-    const Image image = shared_context().shade(g, input.scene, options);
+    options.collect_stats = true;
+    Image image;
+    stats = shared_context().shade(g, input.scene, options, image);
     EXPECT_LT(stats.pairs_evaluated, exact.pairs_evaluated) << tolerance << ": nothing skipped";
     std::size_t beyond = 0, first = 0;
     double worst = 0;
@@ -273,8 +273,7 @@ TEST_F(SequenceFrames, OneGBufferWhoseLaterFramesNameColourPassesTheEarlierOnesD
 TEST_F(SequenceFrames, EachFrameReportsItsOwnStatistics) {
   write_frames(3);
   SequenceOptions sequence = numbered_frames(3);
-  ShadeStats last;
-  sequence.shade.stats = &last;
+  sequence.shade.collect_stats = true;
   std::vector<ShadeStats> reported(4);
   sequence.frame_written = [&](int frame, const Image&, const ShadeStats& stats) {
     reported.at(std::size_t(frame)) = stats;
@@ -282,18 +281,12 @@ TEST_F(SequenceFrames, EachFrameReportsItsOwnStatistics) {
   DeviceGroup devices;
   render_sequence(devices, sequence);
   for (int frame = 1; frame <= 3; ++frame) {
-    ShadeStats alone;
-    ShadeOptions options;
-    options.stats = &alone;
-    shared_context().shade(load_gbuffer(frame_path(sequence.gbuffer_pattern, frame)),
-                           load_scene(frame_path(sequence.scene_pattern, frame)), options);
+    const ShadeStats alone =
+        shade_stats(shared_context(), load_gbuffer(frame_path(sequence.gbuffer_pattern, frame)),
+                    load_scene(frame_path(sequence.scene_pattern, frame)), {});
     EXPECT_GT(alone.pairs_evaluated, 0u);
     EXPECT_EQ(reported[std::size_t(frame)].pairs_total, alone.pairs_total) << frame;
     EXPECT_EQ(reported[std::size_t(frame)].pairs_evaluated, alone.pairs_evaluated) << frame;
-    if (frame == 3) {
-      EXPECT_EQ(last.pairs_total, alone.pairs_total);
-      EXPECT_EQ(last.pairs_evaluated, alone.pairs_evaluated);
-    }
   }
 }
 
@@ -337,10 +330,7 @@ ShadeStats summed_band_stats(const GBuffer& gbuffer, const Scene& scene,
   int first = 0;
   for (const int rows : band_rows) {
     if (rows == 0) continue;
-    ShadeStats band;
-    ShadeOptions options;
-    options.stats = &band;
-    shared_context().shade(gbuffer.rows(first, rows), scene, options);
+    const ShadeStats band = shade_stats(shared_context(), gbuffer.rows(first, rows), scene, {});
     sum.pairs_total += band.pairs_total;
     sum.pairs_evaluated += band.pairs_evaluated;
     first += rows;
@@ -352,11 +342,11 @@ TEST(BandStats, ADeviceGroupsPairsAreThoseOfItsBands) {
   const SceneAndGBuffer frame = ranged_frame(120, 77);
   const int device = shared_context().device().index;
   DeviceGroup group({device, device});
-  ShadeStats stats;
   ShadeOptions options;
-  options.stats = &stats;
-  for (int run = 0; run < 2; ++run) {  // the same statistics object again: not added to
-    group.shade(frame.gbuffer, frame.scene, options);
+  options.collect_stats = true;
+  Image image;
+  for (int run = 0; run < 2; ++run) {  // a second shade's statistics are its own
+    const ShadeStats stats = group.shade(frame.gbuffer, frame.scene, options, image);
     const std::vector<int> rows = group.last_band_rows();
     ASSERT_GE(std::count_if(rows.begin(), rows.end(), [](int r) { return r > 0; }), 2);
     const ShadeStats expected = summed_band_stats(frame.gbuffer, frame.scene, rows);
@@ -372,8 +362,9 @@ TEST(BandStats, BandedOutputsPairsAreThoseOfItsBands) {
   DeviceGroup devices;
   ShadeStats stats;
   ShadeOptions options;
-  options.stats = &stats;
-  shade_to_exr(devices, frame.gbuffer, frame.scene, options, (dir / "o.exr").string(), {}, 64);
+  options.collect_stats = true;
+  stats =
+      shade_to_exr(devices, frame.gbuffer, frame.scene, options, (dir / "o.exr").string(), {}, 64);
   EXPECT_EQ(stats.bands, 4);
   const ShadeStats expected = summed_band_stats(frame.gbuffer, frame.scene, {64, 64, 64, 8});
   EXPECT_EQ(stats.pairs_total, expected.pairs_total);
@@ -430,11 +421,12 @@ TEST_F(ToolFrames, EveryFrameIsShadedWithTheToleranceAndReportsItsOwnPairs) {
     const Scene scene = load_scene(frame_path(path("in/s_%04d.json"), frame));
     ShadeStats exact, stats;
     ShadeOptions options;
-    options.stats = &exact;
-    const Image exact_image = shared_context().shade(gbuffer, scene, options);
+    options.collect_stats = true;
+    Image exact_image;
+    exact = shared_context().shade(gbuffer, scene, options, exact_image);
     options.tolerance = 0.05;
-    options.stats = &stats;
-    const Image image = shared_context().shade(gbuffer, scene, options);
+    Image image;
+    stats = shared_context().shade(gbuffer, scene, options, image);
     ASSERT_LT(stats.pairs_evaluated, exact.pairs_evaluated) << "the tolerance skips nothing";
     const std::string single = frame_path(path("single/o_%04d.exr"), frame);
     save_image(image, single);

@@ -221,11 +221,12 @@ TEST_P(LightTypes, CullingChangesNothing) {
   options.mode = GetParam();
   ShadeStats culled, whole;
   options.culling = Culling::always;
-  options.stats = &culled;
-  const Image with_culling = shared_context().shade(floor.gbuffer, scene, options);
+  options.collect_stats = true;
+  Image with_culling;
+  culled = shared_context().shade(floor.gbuffer, scene, options, with_culling);
   options.culling = Culling::never;
-  options.stats = &whole;
-  const Image without = shared_context().shade(floor.gbuffer, scene, options);
+  Image without;
+  whole = shared_context().shade(floor.gbuffer, scene, options, without);
   EXPECT_LE(compare_images(with_culling, without).max_relative, relative_bound(GetParam()) / 4);
   EXPECT_LE(compare_images(with_culling, reference_shade(floor.gbuffer, scene)).max_relative,
             relative_bound(GetParam()));

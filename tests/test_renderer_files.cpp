@@ -249,8 +249,9 @@ TEST_F(RendererFiles, ABorderRenderShadesInBandsAsTheSameFrameAtTheOrigin) {
              path("whole.exr"));
   ShadeStats stats;
   ShadeOptions options;
-  options.stats = &stats;
-  shade_file_to_exr(devices, path("border.exr"), scene, options, path("banded.exr"), {}, {}, 32);
+  options.collect_stats = true;
+  stats = shade_file_to_exr(devices, path("border.exr"), scene, options, path("banded.exr"), {}, {},
+                            32);
   EXPECT_EQ(stats.bands, 3);
   EXPECT_EQ(file_bytes(path("banded.exr")), file_bytes(path("whole.exr")));
 }

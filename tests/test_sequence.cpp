@@ -210,9 +210,9 @@ TEST_F(ShadeToExr, BandsWriteTheBytesOfOneShade) {
       // of 44.
       for (const int band_rows : {32, 96, 0}) {
         ShadeStats stats;
-        options.stats = &stats;
+        options.collect_stats = true;
         const std::string banded = path("banded.exr");
-        shade_to_exr(devices, made_.gbuffer, made_.scene, options, banded, save, band_rows);
+        stats = shade_to_exr(devices, made_.gbuffer, made_.scene, options, banded, save, band_rows);
         const std::string what = "aov " + std::to_string(aov) + ", " + compression + ", bands of " +
                                  std::to_string(band_rows);
         EXPECT_EQ(file_bytes(banded), file_bytes(whole)) << what;
@@ -220,7 +220,7 @@ TEST_F(ShadeToExr, BandsWriteTheBytesOfOneShade) {
         EXPECT_EQ(stats.bands, (300 + rows - 1) / rows) << what;
         EXPECT_GT(stats.pairs_evaluated, 0u) << what;
         fs::remove(banded);
-        options.stats = nullptr;
+        options.collect_stats = false;
       }
     }
   }
@@ -237,13 +237,14 @@ TEST_F(ShadeToExr, BandsReadFromTheFileWriteTheBytesOfOneShade) {
     save_image(devices.shade(load_gbuffer(path("g.exr")), made_.scene, options), whole);
     for (const int band_rows : {32, 0}) {
       ShadeStats stats;
-      options.stats = &stats;
+      options.collect_stats = true;
       const std::string banded = path("banded.exr");
-      shade_file_to_exr(devices, path("g.exr"), made_.scene, options, banded, {}, {}, band_rows);
+      stats = shade_file_to_exr(devices, path("g.exr"), made_.scene, options, banded, {}, {},
+                                band_rows);
       EXPECT_EQ(file_bytes(banded), file_bytes(whole)) << "aov " << aov << ", " << band_rows;
       EXPECT_EQ(stats.bands, band_rows == 32 ? 10 : 2);
       fs::remove(banded);
-      options.stats = nullptr;
+      options.collect_stats = false;
     }
   }
   // A bad material index in the seventh band of 32 rows: named by its frame row, after

@@ -320,10 +320,10 @@ TEST_F(Tool, BenchJsonWithoutModeHasARowPerModeAndTolerance) {
     ShadeOptions options;
     options.mode = parse_mode(row["mode"]);
     options.tolerance = row["tolerance"];
-    ShadeStats stats;
-    options.stats = &stats;
-    const ErrorStats error =
-        compare_images(context.shade(input.gbuffer, input.scene, options), reference);
+    options.collect_stats = true;
+    Image image;
+    const ShadeStats stats = context.shade(input.gbuffer, input.scene, options, image);
+    const ErrorStats error = compare_images(image, reference);
     EXPECT_DOUBLE_EQ(row["max_rel_error"].get<double>(), error.max_relative) << name;
     EXPECT_DOUBLE_EQ(row["mean_rel_error"].get<double>(), error.mean_relative) << name;
     EXPECT_EQ(row["pairs_total"], stats.pairs_total) << name;
@@ -397,10 +397,7 @@ TEST_F(Tool, AnUnknownOptionIsNamedBeforeAMissingOne) {
 TEST(ShadeStats, TheWholeShadeHoldsEveryStage) {
   const SceneAndGBuffer input = small_bench_input();
   Context context;
-  ShadeOptions options;
-  ShadeStats stats;
-  options.stats = &stats;
-  context.shade(input.gbuffer, input.scene, options);
+  const ShadeStats stats = shade_stats(context, input.gbuffer, input.scene, {});
   const double host_stages =
       stats.seconds_cull + stats.seconds_build + stats.seconds_upload + stats.seconds_read_back;
   EXPECT_GT(stats.seconds_shade, 0);

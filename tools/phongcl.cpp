@@ -336,11 +336,11 @@ struct BenchPlan {
 // in turn, so that a load on the machine falls on all of them alike).
 int measure_rows(phongcl::Context& context, const BenchInput& input, std::vector<BenchRow>& rows,
                  const BenchPlan& plan) {
-  auto options_of = [](const BenchRow& row, phongcl::ShadeStats* stats) {
+  auto options_of = [](const BenchRow& row, bool collect_stats) {
     phongcl::ShadeOptions options;
     options.mode = row.mode;
     options.tolerance = row.tolerance;
-    options.stats = stats;
+    options.collect_stats = collect_stats;
     return options;
   };
   // Warm-up: builds each program (before the reference's, so that each row's first build
@@ -351,7 +351,9 @@ int measure_rows(phongcl::Context& context, const BenchInput& input, std::vector
       first_images.push_back(shade_with_halide(row.halide, row.halide_schedule, input));
       continue;
     }
-    first_images.push_back(context.shade(input.gbuffer, input.scene, options_of(row, &row.stats)));
+    first_images.emplace_back();
+    row.stats =
+        context.shade(input.gbuffer, input.scene, options_of(row, true), first_images.back());
     row.first_build = row.stats.seconds_build;
   }
   const phongcl::Image reference =
@@ -375,9 +377,9 @@ int measure_rows(phongcl::Context& context, const BenchInput& input, std::vector
         row.shade.push_back(seconds_since(shade_start));
         continue;
       }
-      context.shade(input.gbuffer, input.scene, options_of(row, nullptr), image);
+      context.shade(input.gbuffer, input.scene, options_of(row, false), image);
       row.shade.push_back(seconds_since(shade_start));
-      context.shade(input.gbuffer, input.scene, options_of(row, &row.stats), image);
+      row.stats = context.shade(input.gbuffer, input.scene, options_of(row, true), image);
       row.kernel.push_back(row.stats.seconds_kernel);
       row.cull.push_back(row.stats.seconds_cull);
       row.build.push_back(row.stats.seconds_build);
@@ -992,8 +994,7 @@ int main(int argc, char** argv) {
       options.light_count_aov =
           aov_option->count() > 0 && (aov_kind == "lightcount" || aov_kind == "all");
       options.tolerance = tolerance;
-      phongcl::ShadeStats shade_stats;
-      if (stats) options.stats = &shade_stats;
+      options.collect_stats = stats;
       if (aov_option->count() > 0 && !has_extension(render_out, ".exr")) {
         throw phongcl::Error(render_out +
                              ": --aov adds EXR channels, which a PNG or JPEG cannot hold; use "
@@ -1061,8 +1062,8 @@ int main(int argc, char** argv) {
       // image ever whole in memory), but for the light-count heat map, which needs the
       // whole frame's tiles.
       if (has_extension(render_out, ".exr") && !options.light_count_aov) {
-        phongcl::shade_file_to_exr(devices, gbuffer_path, scene, options, render_out, save_options,
-                                   limits);
+        const phongcl::ShadeStats shade_stats = phongcl::shade_file_to_exr(
+            devices, gbuffer_path, scene, options, render_out, save_options, limits);
         std::printf("wrote %s\n", render_out.c_str());
         if (stats) print_stats(shade_stats, -1, seconds_since(load_start), true);
         return 0;
@@ -1070,7 +1071,8 @@ int main(int argc, char** argv) {
       const phongcl::GBuffer gbuffer =
           phongcl::load_gbuffer(gbuffer_path, limits, phongcl::colour_passes_used(scene));
       const double seconds_load = seconds_since(load_start);
-      const phongcl::Image image = devices.shade(gbuffer, scene, options);
+      phongcl::Image image;
+      const phongcl::ShadeStats shade_stats = devices.shade(gbuffer, scene, options, image);
       const Clock::time_point save_start = Clock::now();
       phongcl::save_image(image, render_out, save_options);
       std::printf("wrote %s\n", render_out.c_str());

@@ -19,12 +19,11 @@ int main() {
   phongcl::Context context;
   phongcl::ShadeOptions options;
   options.mode = phongcl::Mode::fast;
-  phongcl::ShadeStats stats;
-  options.stats = &stats;
+  options.collect_stats = true;
   phongcl::Image image;  // its memory is reused from the second frame on
   for (int frame = 0; frame < 4; ++frame) {
     scene.lights[0].position = {float(frame) - 1.5f, 0, 2};  // the light moves
-    context.shade(gbuffer, scene, options, image);
+    const phongcl::ShadeStats stats = context.shade(gbuffer, scene, options, image);
     const phongcl::Image truth = context.shade(gbuffer, scene, phongcl::Mode::reference);
     const phongcl::ErrorStats error = phongcl::compare_images(image, truth);
     std::printf("frame %d: kernel %.6f s, max relative error %.2g (fast's bound 1e-3)\n", frame,

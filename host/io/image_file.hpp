@@ -74,8 +74,12 @@ inline int rows_within(const std::string& path, int first_row, int row_count, in
   return row_count;
 }
 
+// OpenEXR's blocks are 1 to 32 lines (but for DWAB's 256): strips of a multiple of this
+// many rows give the same file whatever their height.
+constexpr int kExrBlockRows = 32;
+
 // Rows per strip of `width` pixels of `channels` floats when files are read and written
-// strip by strip: about 16 MiB, a multiple of 32 rows, 32 to 256 rows.
+// strip by strip: about 16 MiB, a multiple of kExrBlockRows rows, 32 to 256 rows.
 int strip_rows(std::size_t width, std::size_t channels);
 
 // Throws Error naming `path` unless it names an .exr file in a directory that exists and

@@ -125,13 +125,13 @@ std::vector<OIIO::ImageSpec> subimage_specs(OIIO::ImageInput& input) {
 }
 
 // Rows per strip of `width` pixels of `channels` floats: about 16 MiB (8K frames of 7
-// channels: 64 rows), a multiple of 32 rows (OpenEXR's blocks are 1 to 32 lines but for
-// DWAB's 256), at least 32 rows so that OpenEXR's threads decode and encode blocks in
-// parallel, and at most 256.
+// channels: 64 rows), whole OpenEXR blocks, at least one block so that OpenEXR's threads
+// decode and encode blocks in parallel, and at most 256.
 int strip_rows(std::size_t width, std::size_t channels) {
   const std::size_t row_bytes = std::max<std::size_t>(1, width * channels * sizeof(float));
-  const std::size_t rows = (std::size_t(16) << 20) / row_bytes / 32 * 32;
-  return int(std::clamp<std::size_t>(rows, 32, 256));
+  const std::size_t block = kExrBlockRows;
+  const std::size_t rows = (std::size_t(16) << 20) / row_bytes / block * block;
+  return int(std::clamp<std::size_t>(rows, block, 256));
 }
 
 int32_t material_index(double value, std::size_t limit, const std::string& path, std::size_t x,

@@ -9,7 +9,7 @@
 #include <phongcl/context.hpp>
 #include <phongcl/tuning.hpp>
 
-#include "band_stats.hpp"
+#include "bands.hpp"
 #include "culling.hpp"
 #include "devices.hpp"
 #include "kernel_arguments.hpp"
@@ -86,6 +86,12 @@ const std::string& pass_of(const Material& material, int kind) {
 bool any_pass_of_kind(const Scene& scene, int kind) {
   return std::any_of(scene.materials.begin(), scene.materials.end(),
                      [&](const Material& m) { return !pass_of(m, kind).empty(); });
+}
+
+// How many of ka, kd and ks some material takes from a colour pass: three planes each.
+int colour_pass_kinds(const Scene& scene) {
+  return int(any_pass_of_kind(scene, 0)) + int(any_pass_of_kind(scene, 1)) +
+         int(any_pass_of_kind(scene, 2));
 }
 
 KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene,
@@ -291,18 +297,19 @@ struct Context::Impl {
   // A shade's host part, stage by stage: prepare() checks the inputs, lays out the job
   // (row padding, zero-copy), packs the scene, culls lights per tile, builds (or finds)
   // the program, uploads, allocates the output and binds the kernel's arguments.
-  // `reuse`: an image whose memory the output may take over (see Context::shade).
+  // `reuse`: an image whose memory the output may take over (see Context::shade); `stats`,
+  // where not null, gets the pairs and the cull and build times.
   Job prepare(const cl::CommandQueue& queue, const GBuffer& gbuffer, const Scene& scene,
-              const ShadeOptions& options, Image reuse = {});
+              const ShadeOptions& options, Image reuse = {}, ShadeStats* stats = nullptr);
   void validate(const GBuffer& gbuffer, const Scene& scene, Mode mode) const;
   // Rows per band where one shade's buffers would not fit the device (a buffer larger than
-  // CL_DEVICE_MAX_MEM_ALLOC_SIZE, or more than its memory), in whole steps of 16 rows;
-  // the G-buffer's height where they fit.
-  int rows_per_band(const GBuffer& gbuffer, const ShadeOptions& options) const;
+  // CL_DEVICE_MAX_MEM_ALLOC_SIZE, or more than its memory), in whole band steps
+  // (bands.hpp); the G-buffer's height where they fit.
+  int rows_per_band(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options) const;
   // Shades bands of `band_rows` rows one after another into `image`: bit-identical to one
-  // shade (docs/model.md), the statistics summed.
-  void shade_in_bands(Context& owner, const GBuffer& gbuffer, const Scene& scene,
-                      const ShadeOptions& options, Image& image, int band_rows) const;
+  // shade (docs/model.md); returns the statistics summed.
+  ShadeStats shade_in_bands(Context& owner, const GBuffer& gbuffer, const Scene& scene,
+                            const ShadeOptions& options, Image& image, int band_rows) const;
   // Throws Error before anything is allocated where the shade's buffers would not fit the
   // device: one larger than CL_DEVICE_MAX_MEM_ALLOC_SIZE, or all of them together larger
   // than its global memory.
@@ -355,64 +362,45 @@ void Context::Impl::validate(const GBuffer& gbuffer, const Scene& scene, Mode mo
   }
 }
 
-int Context::Impl::rows_per_band(const GBuffer& gbuffer, const ShadeOptions& options) const {
-  if (gbuffer.height <= 16 || !gbuffer.planes_match_size()) return gbuffer.height;
-  const std::uint64_t row_bytes =
-      padded_row_pixels(gbuffer.width, settings_for_mode(options.mode)) * sizeof(float);
-  const std::uint64_t channels = output_channels(options.aov).size();
-  const std::uint64_t planes_in = 7 + 3 * gbuffer.colour_passes.size();
-  std::uint64_t rows = std::uint64_t(gbuffer.height);
-  if (info.max_allocation_bytes > 0)
-    rows = std::min(rows, info.max_allocation_bytes / (row_bytes * channels));
-  if (info.global_memory_bytes > 0) {
-    // Half the device's memory for a shade's buffers: the lists and the program need room.
-    rows = std::min(rows, info.global_memory_bytes / 2 / (row_bytes * (channels + planes_in)));
+int Context::Impl::rows_per_band(const GBuffer& gbuffer, const Scene& scene,
+                                 const ShadeOptions& options) const {
+  if (gbuffer.height <= detail::band_row_step() || !gbuffer.planes_match_size()) {
+    return gbuffer.height;
   }
-  if (rows >= std::uint64_t(gbuffer.height)) return gbuffer.height;
-  return int(std::max<std::uint64_t>(16, rows / 16 * 16));  // below 16: prepare refuses it
+  return detail::rows_that_fit(gbuffer.height,
+                               padded_row_pixels(gbuffer.width, settings_for_mode(options.mode)),
+                               output_channels(options.aov).size(), colour_pass_kinds(scene),
+                               info.max_allocation_bytes, info.global_memory_bytes);
 }
 
-void Context::Impl::shade_in_bands(Context& owner, const GBuffer& gbuffer, const Scene& scene,
-                                   const ShadeOptions& options, Image& image, int band_rows) const {
+ShadeStats Context::Impl::shade_in_bands(Context& owner, const GBuffer& gbuffer, const Scene& scene,
+                                         const ShadeOptions& options, Image& image,
+                                         int band_rows) const {
   // Each band's shade validates it, naming pixels by their row in the frame.
-  ShadeOptions band_options = options;
-  ShadeStats band_stats;
-  if (options.stats != nullptr) {
-    *options.stats = ShadeStats{};
-    band_options.stats = &band_stats;
-  }
+  ShadeStats stats;
   Image band_image;
-  for (int first = 0; first < gbuffer.height; first += band_rows) {
-    const int rows = std::min(band_rows, gbuffer.height - first);
-    const GBuffer band = gbuffer.rows(first, rows);
-    owner.shade(band, scene, band_options, band_image);
-    if (first == 0) {
-      image.width = gbuffer.width;
-      image.height = gbuffer.height;
-      image.channels = band_image.channels;
-      image.planes.assign(image.channels.size() * gbuffer.pixel_count(), 0.0f);
-    }
-    for (std::size_t c = 0; c < image.channels.size(); ++c) {
-      std::copy(band_image.plane(c), band_image.plane(c) + band.pixel_count(),
-                image.plane(c) + std::size_t(first) * std::size_t(gbuffer.width));
-    }
-    if (options.stats != nullptr) detail::add_sequential_band(*options.stats, band_stats);
+  for (const detail::RowBand& band : detail::bands_of(gbuffer.height, band_rows)) {
+    const ShadeStats band_stats =
+        owner.shade(gbuffer.rows(band.first_row, band.rows), scene, options, band_image);
+    detail::paste_band(band_image, band, gbuffer.width, gbuffer.height, image);
+    detail::add_sequential_band(stats, band_stats);
   }
+  return stats;
 }
 
 void Context::Impl::check_device_memory(const Job& job, const GBuffer& gbuffer,
                                         const PackedScene& packed) const {
-  const std::uint64_t plane = std::uint64_t(job.padded_count) * sizeof(float);
-  const std::uint64_t output = plane * job.channel_count;
-  std::uint64_t planes_in = 7;  // positions, normals, material
-  for (const bool used : job.factors.used) planes_in += used ? 3 : 0;
+  const int pass_kinds =
+      int(job.factors.used[0]) + int(job.factors.used[1]) + int(job.factors.used[2]);
+  const detail::PlaneBytes planes =
+      detail::plane_bytes(job.padded_count, job.channel_count, pass_kinds);
+  const std::uint64_t output = planes.output;
   const std::uint64_t scene_bytes =
       (packed.lights.size() + packed.shapes.size() + packed.materials.size()) * sizeof(float);
   const std::uint64_t lists =
       (job.tiles.offsets.size() + job.tiles.lights.size() + 1) * sizeof(int32_t);
   // Zero-copy buffers are the host's memory: a CPU device allocates nothing for them.
-  const std::uint64_t total =
-      (job.zero_copy ? 0 : output + planes_in * plane) + scene_bytes + lists;
+  const std::uint64_t total = (job.zero_copy ? 0 : planes.all) + scene_bytes + lists;
   auto mib = [](std::uint64_t bytes) {
     return std::to_string((bytes + (1 << 20) - 1) >> 20) + " MiB";
   };
@@ -577,7 +565,7 @@ void Context::Impl::bind_arguments(Job& job, const PackedScene& packed, const Sc
 
 Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const GBuffer& gbuffer,
                                           const Scene& scene, const ShadeOptions& options,
-                                          Image reuse) {
+                                          Image reuse, ShadeStats* stats) {
   validate(gbuffer, scene, options.mode);
   Job job = lay_out(gbuffer, options);
   if (job.pixel_count == 0) {  // no tiles: the "lightcount" plane, if asked for, is empty
@@ -593,14 +581,13 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
   // change per pixel: with passes, only the skips that change nothing.
   job.tiles = build_tile_lights(gbuffer, packed.kept_lights, scene.materials,
                                 job.factors.any() ? 0.0 : options.tolerance, options.culling,
-                                options.stats != nullptr);
-  if (options.stats != nullptr) {
-    options.stats->pairs_total = job.tiles.pairs_total;
-    options.stats->pairs_evaluated = job.tiles.pairs_evaluated;
+                                stats != nullptr);
+  if (stats != nullptr) {
+    stats->pairs_total = job.tiles.pairs_total;
+    stats->pairs_evaluated = job.tiles.pairs_evaluated;
     // 0: not culled, the whole image one tile (see Culling).
-    options.stats->tile_size =
-        job.tiles.tiles_x * job.tiles.tiles_y > 1 ? 1 << job.tiles.tile_shift : 0;
-    options.stats->seconds_cull =
+    stats->tile_size = job.tiles.tiles_x * job.tiles.tiles_y > 1 ? 1 << job.tiles.tile_shift : 0;
+    stats->seconds_cull =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - cull_start).count();
   }
 
@@ -611,7 +598,7 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
     build(
         job,
         configure_kernel(options.mode, options.aov, scene, packed.kept_lights, info, job.settings),
-        options.stats);
+        stats);
     job.image = output_image(gbuffer, options.aov, job.light_count_aov ? &job.tiles : nullptr,
                              std::move(reuse));
     upload(queue, job, gbuffer, packed, options.mode);
@@ -719,47 +706,49 @@ Image Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOpti
   return image;
 }
 
-void Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options,
-                    Image& image) {
+ShadeStats Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options,
+                          Image& image) {
   using Clock = std::chrono::steady_clock;
   auto seconds_since = [](Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
   };
   const Clock::time_point shade_start = Clock::now();
-  const int band_rows = impl_->rows_per_band(gbuffer, options);
+  ShadeStats stats;
+  const int band_rows = impl_->rows_per_band(gbuffer, scene, options);
   if (band_rows < gbuffer.height) {
-    impl_->shade_in_bands(*this, gbuffer, scene, options, image, band_rows);
-    if (options.stats != nullptr) options.stats->seconds_shade = seconds_since(shade_start);
-    return;
+    stats = impl_->shade_in_bands(*this, gbuffer, scene, options, image, band_rows);
+    stats.seconds_shade = seconds_since(shade_start);
+    return stats;
   }
   QueuePool::Lease lease = impl_->queues->lend();
-  if (options.stats == nullptr) {
+  if (!options.collect_stats) {
     Impl::Job job = impl_->prepare(lease.queue(), gbuffer, scene, options, std::move(image));
     impl_->enqueue(lease.queue(), job);
     image = impl_->read_back(lease.queue(), job);
-    return;
+    stats.seconds_shade = seconds_since(shade_start);
+    return stats;
   }
   // With statistics, each stage is waited for so that it can be timed on its own.
   const Clock::time_point upload_start = Clock::now();
-  Impl::Job job = impl_->prepare(lease.queue(), gbuffer, scene, options, std::move(image));
+  Impl::Job job = impl_->prepare(lease.queue(), gbuffer, scene, options, std::move(image), &stats);
   try {
     lease.queue().finish();
-    options.stats->seconds_upload =
-        seconds_since(upload_start) - options.stats->seconds_cull - options.stats->seconds_build;
+    stats.seconds_upload = seconds_since(upload_start) - stats.seconds_cull - stats.seconds_build;
     cl::Event done = impl_->enqueue(lease.queue(), job);
     if (job.pixel_count > 0) {
       done.wait();
-      options.stats->seconds_kernel = double(done.getProfilingInfo<CL_PROFILING_COMMAND_END>() -
-                                             done.getProfilingInfo<CL_PROFILING_COMMAND_START>()) *
-                                      1e-9;
+      stats.seconds_kernel = double(done.getProfilingInfo<CL_PROFILING_COMMAND_END>() -
+                                    done.getProfilingInfo<CL_PROFILING_COMMAND_START>()) *
+                             1e-9;
     }
   } catch (const cl::Error& error) {
     rethrow_opencl(error, "running the shading kernel");
   }
   const Clock::time_point read_start = Clock::now();
   image = impl_->read_back(lease.queue(), job);
-  options.stats->seconds_read_back = seconds_since(read_start);
-  options.stats->seconds_shade = seconds_since(shade_start);
+  stats.seconds_read_back = seconds_since(read_start);
+  stats.seconds_shade = seconds_since(shade_start);
+  return stats;
 }
 
 std::vector<double> Context::time_shade(const GBuffer& gbuffer, const Scene& scene, Mode mode,

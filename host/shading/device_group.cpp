@@ -1,42 +1,15 @@
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <future>
 #include <mutex>
-#include <numeric>
 #include <phongcl/device_group.hpp>
 #include <phongcl/error.hpp>
 
-#include "band_stats.hpp"
+#include "bands.hpp"
 #include "devices.hpp"
 
 namespace phongcl {
 namespace {
-
-// Pixels per kernel work-item in every mode divides this, so bands of a multiple of it
-// pixels keep each device's vectors full (kernels/phong.cl; any row boundary is correct).
-constexpr int kBandPixelMultiple = 16;
-
-// Rows per band for each member: shares proportional to `speeds`, in steps of rows that
-// hold a multiple of kBandPixelMultiple pixels; the rows that do not fill a step go last.
-std::vector<int> split_rows(int width, int height, const std::vector<double>& speeds) {
-  const int step = kBandPixelMultiple / std::gcd(width, kBandPixelMultiple);
-  const long steps = height / step;
-  const double total_speed = std::accumulate(speeds.begin(), speeds.end(), 0.0);
-  std::vector<int> rows(speeds.size(), 0);
-  double cumulative_speed = 0;
-  long previous_boundary = 0;
-  for (std::size_t member = 0; member < speeds.size(); ++member) {
-    cumulative_speed += speeds[member];
-    const long boundary = member + 1 == speeds.size()
-                              ? steps
-                              : std::lround(double(steps) * cumulative_speed / total_speed);
-    rows[member] = int((boundary - previous_boundary) * step);
-    previous_boundary = boundary;
-  }
-  rows.back() += height - int(steps * step);
-  return rows;
-}
 
 bool planes_have_frame_size(const GBuffer& gbuffer) {
   return gbuffer.width > 0 && gbuffer.height > 0 && gbuffer.planes_match_size();
@@ -128,80 +101,73 @@ std::vector<int> DeviceGroup::last_band_rows() const {
 }
 
 Image DeviceGroup::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options) {
+  Image image;
+  shade(gbuffer, scene, options, image);
+  return image;
+}
+
+ShadeStats DeviceGroup::shade(const GBuffer& gbuffer, const Scene& scene,
+                              const ShadeOptions& options, Image& image) {
   // One member, or a G-buffer that cannot be cut: the first member shades it whole (and
   // reports what is wrong with it).
   if (size() == 1 || !planes_have_frame_size(gbuffer)) {
-    Image image = impl_->members.front().shade(gbuffer, scene, options);
+    const ShadeStats stats = impl_->members.front().shade(gbuffer, scene, options, image);
     std::lock_guard<std::mutex> lock(impl_->mutex);
     impl_->last_rows.assign(size(), 0);
     impl_->last_rows.front() = gbuffer.height;
-    return image;
+    return stats;
   }
   // Before any member starts. Each band's shade checks its pixels, naming them by their
   // row in the frame (GBuffer::first_row): no pass over the whole frame here.
   validate_scene(scene);
 
-  std::vector<int> rows;
+  std::vector<detail::RowBand> bands;
   {
     std::lock_guard<std::mutex> lock(impl_->mutex);
-    rows = split_rows(gbuffer.width, gbuffer.height, impl_->balancing_speeds());
+    bands = detail::bands_by_weight(gbuffer.height, impl_->balancing_speeds());
   }
   struct BandResult {
     Image image;
     double seconds = 0;
     ShadeStats stats;
   };
-  auto shade_band = [&](std::size_t member, int first_row) {
-    const GBuffer band = gbuffer.rows(first_row, rows[member]);
+  auto shade_band = [&](std::size_t member) {
     const auto start = std::chrono::steady_clock::now();
     BandResult result;
-    ShadeOptions band_options = options;  // each band counts into its own statistics
-    if (options.stats != nullptr) band_options.stats = &result.stats;
-    result.image = impl_->members[member].shade(band, scene, band_options);
+    result.stats = impl_->members[member].shade(
+        gbuffer.rows(bands[member].first_row, bands[member].rows), scene, options, result.image);
     result.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
   };
-  std::vector<std::future<BandResult>> bands(size());
-  std::vector<int> first_rows(size(), 0);
+  std::vector<std::future<BandResult>> results(size());
   for (std::size_t member = 0; member < size(); ++member) {
-    if (member > 0) first_rows[member] = first_rows[member - 1] + rows[member - 1];
-    if (rows[member] > 0) {
-      bands[member] = std::async(std::launch::async, shade_band, member, first_rows[member]);
-    }
+    if (bands[member].rows > 0)
+      results[member] = std::async(std::launch::async, shade_band, member);
   }
 
-  Image image;
-  image.width = gbuffer.width;
-  image.height = gbuffer.height;
+  image = Image{};
+  ShadeStats stats;
   std::vector<double> seconds(size(), 0);
-  if (options.stats != nullptr) *options.stats = ShadeStats{};
   for (std::size_t member = 0; member < size(); ++member) {
-    if (!bands[member].valid()) continue;
-    BandResult band = bands[member].get();
+    if (!results[member].valid()) continue;
+    const BandResult band = results[member].get();
     seconds[member] = band.seconds;
-    if (options.stats != nullptr) detail::add_parallel_band(*options.stats, band.stats);
-    if (image.channels.empty()) {
-      image.channels = band.image.channels;
-      image.planes.resize(image.channels.size() * image.pixel_count());
-    }
-    const std::size_t offset = std::size_t(first_rows[member]) * std::size_t(gbuffer.width);
-    for (std::size_t channel = 0; channel < image.channels.size(); ++channel) {
-      std::copy(band.image.plane(channel), band.image.plane(channel) + band.image.pixel_count(),
-                image.plane(channel) + offset);
-    }
+    detail::add_parallel_band(stats, band.stats);
+    detail::paste_band(band.image, bands[member], gbuffer.width, gbuffer.height, image);
   }
 
   std::lock_guard<std::mutex> lock(impl_->mutex);
   for (std::size_t member = 0; member < size(); ++member) {
-    if (rows[member] == 0 || seconds[member] <= 0) continue;
-    const double speed = double(rows[member]) * double(gbuffer.width) / seconds[member];
+    const int rows = bands[member].rows;
+    impl_->last_rows[member] = rows;
+    if (rows == 0 || seconds[member] <= 0) continue;
+    const double speed = double(rows) * double(gbuffer.width) / seconds[member];
     // Smoothed, so that one slow frame (a busy machine) does not swing the split.
     impl_->speeds[member] = impl_->measured[member] ? 0.5 * (impl_->speeds[member] + speed) : speed;
     impl_->measured[member] = true;
   }
-  impl_->last_rows = rows;
-  return image;
+  return stats;
 }
 
 }  // namespace phongcl

@@ -133,11 +133,6 @@ void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence) {
     save_image(image, frame_path(sequence.out_pattern, frame), sequence.save);
     if (sequence.frame_written) sequence.frame_written(frame, image, stats);
   };
-  // Each frame's statistics of its own, where the caller asked for statistics.
-  ShadeOptions shade = sequence.shade;
-  ShadeStats frame_stats;
-  if (shade.stats != nullptr) shade.stats = &frame_stats;
-
   // The frames in order, or as next_frame hands them out.
   int counter = sequence.first_frame;
   auto take = [&] { return sequence.next_frame ? sequence.next_frame() : counter++; };
@@ -152,13 +147,14 @@ void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence) {
     std::future<FrameInput> next_load;
     if (in_range(next))
       next_load = std::async(std::launch::async, &FrameLoader::load, &loader, next);
-    Image image = devices.shade(*current.gbuffer, *current.scene, shade);
+    Image image;
+    const ShadeStats frame_stats =
+        devices.shade(*current.gbuffer, *current.scene, sequence.shade, image);
     if (previous_save.valid()) {
       previous_save.get();
       if (sequence.progress) sequence.progress(++frames_done, frame_count);
     }
     previous_save = std::async(std::launch::async, save, std::move(image), frame, frame_stats);
-    if (sequence.shade.stats != nullptr) *sequence.shade.stats = frame_stats;  // the last frame's
     // A failed load of frame k+1 is reported after frame k is written (the future of
     // previous_save waits in its destructor), as a frame-by-frame run would leave it.
     if (!next_load.valid()) break;

@@ -7,7 +7,7 @@
 #include <phongcl/error.hpp>
 #include <phongcl/sequence.hpp>
 
-#include "band_stats.hpp"
+#include "bands.hpp"
 #include "image_file.hpp"
 
 namespace phongcl {
@@ -20,9 +20,10 @@ void check_banded_output(const ShadeOptions& options, const std::string& path,
     throw Error(path + ": no light-count AOV in bands (its tiles are the whole frame's); " +
                 "use shade and save_image");
   }
-  if (band_rows < 0 || band_rows % 32 != 0) {
+  if (band_rows < 0 || band_rows % detail::kExrBlockRows != 0) {
     throw Error(path + ": bands of " + std::to_string(band_rows) +
-                " rows (expected a multiple of 32, or 0 to choose)");
+                " rows (expected a multiple of " + std::to_string(detail::kExrBlockRows) +
+                ", or 0 to choose)");
   }
   detail::check_exr_output(path, save.compression);
 }
@@ -31,77 +32,78 @@ void check_banded_output(const ShadeOptions& options, const std::string& path,
 using BandSource = std::function<GBuffer(int first_row, int rows)>;
 
 // The band loop: while band k is written, band k + 1 is read (from `band_of`) and shaded.
-void shade_bands_to_exr(DeviceGroup& devices, int width, int height, const BandSource& band_of,
-                        const Scene& scene, const ShadeOptions& options, const std::string& path,
-                        const SaveOptions& save, int band_rows) {
+ShadeStats shade_bands_to_exr(DeviceGroup& devices, int width, int height,
+                              const BandSource& band_of, const Scene& scene,
+                              const ShadeOptions& options, const std::string& path,
+                              const SaveOptions& save, int band_rows) {
   // About 16 MiB of colour per band by default.
   if (band_rows == 0) band_rows = detail::strip_rows(std::size_t(width), 3);
+  const std::vector<detail::RowBand> bands = detail::bands_of(height, band_rows);
   struct Band {
     Image image;
     ShadeStats stats;
   };
-  auto shade_band = [&](int first_row) {
+  auto shade_band = [&](std::size_t index) {
     Band band;
-    ShadeOptions band_options = options;
-    band_options.stats = options.stats != nullptr ? &band.stats : nullptr;
-    band.image = devices.shade(band_of(first_row, std::min(band_rows, height - first_row)), scene,
-                               band_options);
+    band.stats = devices.shade(band_of(bands[index].first_row, bands[index].rows), scene, options,
+                               band.image);
     return band;
   };
   ShadeStats total;
   auto take = [&](std::future<Band>& next) {
     Band band = next.get();
-    if (options.stats != nullptr) detail::add_sequential_band(total, band.stats);
+    detail::add_sequential_band(total, band.stats);
     return band;
   };
   // The first band gives the file's channels.
-  std::future<Band> next = std::async(std::launch::async, shade_band, 0);
+  std::future<Band> next = std::async(std::launch::async, shade_band, std::size_t(0));
   Band current = take(next);
-  if (band_rows < height) next = std::async(std::launch::async, shade_band, band_rows);
+  std::size_t index = 0;
+  if (bands.size() > 1) next = std::async(std::launch::async, shade_band, std::size_t(1));
   // Strip k is band k: while it is written, band k + 1 is read and shaded.
   auto fill_strip = [&](int first_row, int rows, float* strip) {
     if (first_row > 0) {
       current = take(next);
-      const int following = first_row + band_rows;
-      if (following < height) next = std::async(std::launch::async, shade_band, following);
+      if (++index + 1 < bands.size()) next = std::async(std::launch::async, shade_band, index + 1);
     }
     detail::interleave_rows(current.image, 0, rows, strip);
   };
   detail::write_float_exr_strips(path, width, height, current.image.channels, save.compression,
                                  band_rows, fill_strip);
-  if (options.stats != nullptr) {
-    if (total.bands == 1) total.bands = 0;  // one band: as shade reports it
-    *options.stats = total;
-  }
+  if (total.bands == 1) total.bands = 0;  // one band: as shade reports it
+  return total;
 }
 
 }  // namespace
 
-void shade_to_exr(DeviceGroup& devices, const GBuffer& gbuffer, const Scene& scene,
-                  const ShadeOptions& options, const std::string& path, const SaveOptions& save,
-                  int band_rows) {
+ShadeStats shade_to_exr(DeviceGroup& devices, const GBuffer& gbuffer, const Scene& scene,
+                        const ShadeOptions& options, const std::string& path,
+                        const SaveOptions& save, int band_rows) {
   check_banded_output(options, path, save, band_rows);
   if (gbuffer.width <= 0 || gbuffer.height <= 0 || !gbuffer.planes_match_size()) {
     // Not cut into bands: the shade says what is wrong with it.
-    save_image(devices.shade(gbuffer, scene, options), path, save);
-    return;
+    Image image;
+    const ShadeStats stats = devices.shade(gbuffer, scene, options, image);
+    save_image(image, path, save);
+    return stats;
   }
   // Before any band is shaded; each band's shade checks its pixels (named by frame row).
   validate_scene(scene);
-  shade_bands_to_exr(
+  return shade_bands_to_exr(
       devices, gbuffer.width, gbuffer.height,
       [&](int first_row, int rows) { return gbuffer.rows(first_row, rows); }, scene, options, path,
       save, band_rows);
 }
 
-void shade_file_to_exr(DeviceGroup& devices, const std::string& gbuffer_path, const Scene& scene,
-                       const ShadeOptions& options, const std::string& path,
-                       const SaveOptions& save, const Limits& limits, int band_rows) {
+ShadeStats shade_file_to_exr(DeviceGroup& devices, const std::string& gbuffer_path,
+                             const Scene& scene, const ShadeOptions& options,
+                             const std::string& path, const SaveOptions& save, const Limits& limits,
+                             int band_rows) {
   check_banded_output(options, path, save, band_rows);
   validate_scene(scene);
   const auto [width, height] = gbuffer_size(gbuffer_path, limits);
   const std::vector<std::string> passes = colour_passes_used(scene);
-  shade_bands_to_exr(
+  return shade_bands_to_exr(
       devices, width, height,
       [&](int first_row, int rows) {
         return load_gbuffer_rows(gbuffer_path, first_row, rows, limits, passes);

@@ -62,8 +62,10 @@ class PHONGCL_API Context {
   Image shade(const GBuffer& gbuffer, const Scene& scene, Mode mode);
   // The same into `image`, whose memory is reused where it is large enough: shading one
   // frame after another into the same Image (relighting a G-buffer) allocates nothing.
-  // On an error the contents of `image` are unspecified.
-  void shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options, Image& image);
+  // Returns what the shade did (ShadeStats; the pairs and stages with
+  // options.collect_stats). On an error the contents of `image` are unspecified.
+  ShadeStats shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options,
+                   Image& image);
 
   // Shading without reading back, for benchmarks: the kernel time only, in seconds.
   // Uploads once, then runs the kernel `repeat` times and returns each run's time.

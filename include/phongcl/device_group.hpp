@@ -35,6 +35,10 @@ class PHONGCL_API DeviceGroup {
 
   // Safe to call from several threads at once.
   Image shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options = {});
+  // The same into `image`; returns the statistics of its bands (ShadeStats: pairs summed,
+  // each stage's time that of the slowest band, as they run at the same time).
+  ShadeStats shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options,
+                   Image& image);
 
   // Rows of the last shaded frame that each member got, in member order.
   std::vector<int> last_band_rows() const;

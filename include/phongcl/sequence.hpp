@@ -35,7 +35,7 @@ struct SequenceOptions {
   // Called after each frame is written, with the frames written so far and the total.
   std::function<void(int frames_done, int frame_count)> progress;
   // Called once per frame after its image is written, with the image and its statistics
-  // (filled in only when `shade.stats` is not null), from the thread that saved it.
+  // (the pairs and stages where `shade.collect_stats`), from the thread that saved it.
   std::function<void(int frame, const Image& image, const ShadeStats& stats)> frame_written;
   // Where set, the frames are those it returns, one call per frame (from the calling
   // thread, while the frame before is shaded), until it returns one outside first..last:
@@ -49,19 +49,20 @@ PHONGCL_API void render_sequence(DeviceGroup& devices, const SequenceOptions& se
 // `band_rows` rows (a multiple of 32; 0 chooses about 16 MiB of colour) is written as soon
 // as it is shaded, while the next one is shaded, so that the whole image is never in
 // memory (large frames, docs/api.md). The file's bytes are those save_image writes of
-// devices.shade's image; `options.stats` sums the bands (`bands` counts them where more
-// than one). Errors are shade's and save_image's: nothing is written under `path` unless
-// every band was shaded. No light-count AOV (its tiles are the whole frame's).
-PHONGCL_API void shade_to_exr(DeviceGroup& devices, const GBuffer& gbuffer, const Scene& scene,
-                              const ShadeOptions& options, const std::string& path,
-                              const SaveOptions& save = {}, int band_rows = 0);
+// devices.shade's image; the statistics returned sum the bands (`bands` counts them where
+// more than one). Errors are shade's and save_image's: nothing is written under `path`
+// unless every band was shaded. No light-count AOV (its tiles are the whole frame's).
+PHONGCL_API ShadeStats shade_to_exr(DeviceGroup& devices, const GBuffer& gbuffer,
+                                    const Scene& scene, const ShadeOptions& options,
+                                    const std::string& path, const SaveOptions& save = {},
+                                    int band_rows = 0);
 // The same from the G-buffer file `gbuffer_path`, each band's rows read as the band is
 // needed (load_gbuffer_rows), so that neither the image nor the G-buffer is ever whole in
 // memory, and reading overlaps shading and writing. The bytes are those of load_gbuffer,
 // shade and save_image; a bad material index stops it at its band, nothing written.
-PHONGCL_API void shade_file_to_exr(DeviceGroup& devices, const std::string& gbuffer_path,
-                                   const Scene& scene, const ShadeOptions& options,
-                                   const std::string& path, const SaveOptions& save = {},
-                                   const Limits& limits = {}, int band_rows = 0);
+PHONGCL_API ShadeStats shade_file_to_exr(DeviceGroup& devices, const std::string& gbuffer_path,
+                                         const Scene& scene, const ShadeOptions& options,
+                                         const std::string& path, const SaveOptions& save = {},
+                                         const Limits& limits = {}, int band_rows = 0);
 
 }  // namespace phongcl

@@ -129,7 +129,9 @@ struct Limits {
   std::size_t max_scene_bytes = std::size_t(256) << 20;  // size of a scene JSON text
 };
 
-// What one shade did, for `phongcl render --stats` (filled when ShadeOptions::stats is set).
+// What one shade did, for `phongcl render --stats`: every shade returns it (Context::shade
+// into an Image, DeviceGroup::shade, shade_to_exr), with the pairs and each stage's time
+// where ShadeOptions::collect_stats asked for them, else with seconds_shade and bands only.
 struct ShadeStats {
   std::uint64_t pairs_total = 0;      // pixels with geometry x lights of non-zero intensity
   std::uint64_t pairs_evaluated = 0;  // of those, the pairs left after light culling
@@ -163,7 +165,9 @@ struct ShadeOptions {
   // relative amount (docs/skipping.md); 0: only skips that change nothing.
   double tolerance = 0;
   Culling culling = Culling::automatic;
-  ShadeStats* stats = nullptr;  // filled in when not null
+  // Count the pixel-light pairs and time each stage (each waited for on its own, which can
+  // add a little) into the ShadeStats the shade returns.
+  bool collect_stats = false;
   // On CPU devices, when rows need no padding (width a multiple of 16 pixels, 8 in reference
   // mode), the kernel reads the G-buffer and writes the image in host memory directly
   // (CL_MEM_USE_HOST_PTR) instead of through copies (docs/api.md, zero-copy). The output is the
