@@ -105,14 +105,13 @@ add_library(phongcl_objects OBJECT
   host/io/atomic_file.cpp
   host/scenes/scenes.cpp
   host/shading/compare.cpp
-  host/scenes/stress.cpp
   host/shading/culling.cpp
   host/shading/tuning.cpp
   ${PHONGCL_EMBEDDED})
 set_target_properties(phongcl_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 # host/ by role: opencl/ (devices, programs, queues, errors), io/ (files), shading/ (a
-# shade and what serves it), scenes/ (procedural scenes and the stress cases).
+# shade and what serves it), scenes/ (procedural scenes). The stress cases are testing/'s.
 target_include_directories(phongcl_objects
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${PHONGCL_PRIVATE_INCLUDES})
 set(PHONGCL_OPENCL_DEFINITIONS
@@ -139,6 +138,10 @@ target_include_directories(phongcl_internal
 target_compile_definitions(phongcl_internal PUBLIC ${PHONGCL_OPENCL_DEFINITIONS})
 target_link_libraries(phongcl_internal PUBLIC ${PHONGCL_DEPENDENCIES})
 
+# What the tests, the benchmarks and the tool's stress command use beside the API
+# (phongcl_testing): not part of libphongcl, not installed.
+add_subdirectory(testing)
+
 # Several machines (docs/cli.md): Open MPI from Debian (openmpi-bin, libopenmpi-dev), an
 # optional part of the tool; without it the tool is built without, and its MPI tests skip.
 find_package(MPI COMPONENTS CXX)
@@ -159,7 +162,8 @@ if(PHONGCL_MPI)
 endif()
 set_target_properties(phongcl_tool PROPERTIES OUTPUT_NAME phongcl)
 target_compile_options(phongcl_tool PRIVATE ${PHONGCL_WARNINGS})
-target_link_libraries(phongcl_tool PRIVATE phongcl CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(phongcl_tool PRIVATE phongcl_testing phongcl CLI11::CLI11
+  nlohmann_json::nlohmann_json)
 target_compile_definitions(phongcl_tool PRIVATE PHONGCL_VERSION="${PROJECT_VERSION}")
 
 # Synthetic frame sequences for scripts/sequence_bench.sh (not installed).

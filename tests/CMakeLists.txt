@@ -24,7 +24,7 @@ add_executable(phongcl_tests
   test_host_paths.cpp
   test_faults.cpp)
 target_compile_options(phongcl_tests PRIVATE ${PHONGCL_WARNINGS})
-target_link_libraries(phongcl_tests PRIVATE phongcl_internal GTest::gtest_main)
+target_link_libraries(phongcl_tests PRIVATE phongcl_testing phongcl_internal GTest::gtest_main)
 target_compile_definitions(phongcl_tests PRIVATE
   PHONGCL_TOOL_PATH="$<TARGET_FILE:phongcl_tool>" PHONGCL_VERSION="${PROJECT_VERSION}")
 # The soak and device-fault tests reach private parts of the library (host/*.hpp, hence
@@ -80,7 +80,7 @@ set_tests_properties(intel.accuracy_suites PROPERTIES SKIP_RETURN_CODE 77 TIMEOU
 # hold there too (the shim hides cl_khr_fp64 from every device).
 add_executable(phongcl_stress_without_fp64 stress_without_fp64.cpp)
 target_compile_options(phongcl_stress_without_fp64 PRIVATE ${PHONGCL_WARNINGS})
-target_link_libraries(phongcl_stress_without_fp64 PRIVATE phongcl GTest::gtest_main)
+target_link_libraries(phongcl_stress_without_fp64 PRIVATE phongcl_testing phongcl GTest::gtest_main)
 add_dependencies(phongcl_stress_without_fp64 phongcl_no_fp64_shim)
 add_test(NAME stress.without_fp64 COMMAND phongcl_stress_without_fp64)
 # Under ASan (scripts/sanitize.sh) a preloaded library comes before ASan's runtime, which

@@ -1,8 +1,9 @@
+// The stress cases, for the tests and `phongcl stress`: library phongcl_testing
+// (testing/), neither in libphongcl nor installed.
 #pragma once
 
 #include <phongcl/compare.hpp>
 #include <phongcl/context.hpp>
-#include <phongcl/export.hpp>
 #include <phongcl/types.hpp>
 #include <string>
 #include <vector>
@@ -20,9 +21,9 @@ struct StressCase {
   bool bounded = true;  // false: reported, not held to the bound (shininess above 1000)
 };
 
-PHONGCL_API std::vector<StressCase> stress_cases();
+std::vector<StressCase> stress_cases();
 
-struct PHONGCL_API StressResult {
+struct StressResult {
   std::string family, name;
   Mode mode = Mode::precise;
   bool bounded = true;
@@ -33,9 +34,9 @@ struct PHONGCL_API StressResult {
 };
 
 // Shades every case in each mode and measures it against `reference`.
-PHONGCL_API std::vector<StressResult> run_stress(Context& context, const std::vector<Mode>& modes);
+std::vector<StressResult> run_stress(Context& context, const std::vector<Mode>& modes);
 
 // docs/model.md, accuracy: 1e-5 for precise, 1e-3 for fast, 0 for reference.
-PHONGCL_API double mode_error_bound(Mode mode);
+double mode_error_bound(Mode mode);
 
 }  // namespace phongcl
