@@ -92,7 +92,7 @@ target_compile_definitions(phongcl_bench_support PRIVATE
   CL_HPP_ENABLE_EXCEPTIONS CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(phongcl_bench_support
-  PUBLIC phongcl PRIVATE phongcl_baselines OpenCL::OpenCL OpenCL::HeadersCpp)
+  PUBLIC phongcl_testing phongcl PRIVATE phongcl_baselines OpenCL::OpenCL OpenCL::HeadersCpp)
 
 add_executable(phongcl_bench phongcl_bench.cpp)
 target_compile_options(phongcl_bench PRIVATE ${PHONGCL_WARNINGS})
@@ -137,7 +137,8 @@ target_link_libraries(phongcl_skips
 
 add_executable(phongcl_light_types phongcl_light_types.cpp)
 target_compile_options(phongcl_light_types PRIVATE ${PHONGCL_WARNINGS})
-target_link_libraries(phongcl_light_types PRIVATE phongcl CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(phongcl_light_types
+  PRIVATE phongcl_testing phongcl CLI11::CLI11 nlohmann_json::nlohmann_json)
 if(PHONGCL_BUILD_TESTS)
   add_test(NAME bench.light_types_smoke
     COMMAND phongcl_light_types --size 64 --lights 4 --repeat 1
@@ -148,8 +149,8 @@ endif()
 add_executable(phongcl_many_lights phongcl_many_lights.cpp)
 target_compile_options(phongcl_many_lights PRIVATE ${PHONGCL_WARNINGS})
 target_include_directories(phongcl_many_lights PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(phongcl_many_lights PRIVATE phongcl CLI11::CLI11 nlohmann_json::nlohmann_json
-  Threads::Threads)
+target_link_libraries(phongcl_many_lights PRIVATE phongcl_testing phongcl CLI11::CLI11
+  nlohmann_json::nlohmann_json Threads::Threads)
 if(PHONGCL_BUILD_TESTS)
   add_test(NAME bench.many_lights_smoke
     COMMAND phongcl_many_lights --size 64 --lights 64,256 --repeat 1 --samples 50
@@ -159,7 +160,8 @@ endif()
 
 add_executable(phongcl_scene_files phongcl_scene_files.cpp)
 target_compile_options(phongcl_scene_files PRIVATE ${PHONGCL_WARNINGS})
-target_link_libraries(phongcl_scene_files PRIVATE phongcl CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(phongcl_scene_files
+  PRIVATE phongcl_testing phongcl CLI11::CLI11 nlohmann_json::nlohmann_json)
 if(PHONGCL_BUILD_TESTS)
   add_test(NAME bench.scene_files_smoke
     COMMAND phongcl_scene_files --lights 1000 --job-lights 64 --size 32 --repeat 1

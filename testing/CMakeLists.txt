@@ -1,4 +1,5 @@
-# phongcl_testing: the stress cases of docs/model.md for the tests and `phongcl stress`.
+# phongcl_testing: the stress cases of docs/model.md for the tests and `phongcl stress`, and
+# the benchmarks' statistics (phongcl/testing/measure.hpp) for bench/ and `phongcl bench`.
 # An object library, so that each program takes its objects beside the phongcl it links
 # (libphongcl for the tool, phongcl_internal for the tests) and never has two copies of
 # the library's code.

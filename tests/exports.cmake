@@ -5,7 +5,7 @@ if(NOT rc EQUAL 0)
   message(FATAL_ERROR "nm failed on ${LIBRARY}")
 endif()
 foreach(wanted "phongcl::Context::shade" "phongcl::load_gbuffer" "typeinfo for phongcl::Error"
-               "phongcl::DeviceGroup::DeviceGroup" "phongcl::program_build_count")
+               "phongcl::DeviceGroup::DeviceGroup" "phongcl::detail::program_build_count")
   string(FIND "${symbols}" "${wanted}" at)
   if(at EQUAL -1)
     message(FATAL_ERROR "libphongcl.so does not export ${wanted}")

@@ -92,15 +92,15 @@ TEST(ProgramCache, ASecondShadeAndASecondContextBuildNothing) {
   scene.materials = {material({0.1f, 0.1f, 0.1f}, {0.5f, 0.5f, 0.5f}, {0.5f, 0.5f, 0.5f}, 8)};
   scene.lights = {{{0, 0, 3}, {1, 1, 1}, 0}};
   shared_context().shade(pixel, scene, Mode::precise);
-  const std::size_t builds = program_build_count();
+  const std::size_t builds = detail::program_build_count();
   shared_context().shade(pixel, scene, Mode::precise);
   Context second;
   second.shade(pixel, scene, Mode::precise);
-  EXPECT_EQ(program_build_count(), builds);
+  EXPECT_EQ(detail::program_build_count(), builds);
   // Clearing the cache makes the next shade build again.
   clear_program_cache();
   second.shade(pixel, scene, Mode::precise);
-  EXPECT_EQ(program_build_count(), builds + 1);
+  EXPECT_EQ(detail::program_build_count(), builds + 1);
 }
 
 TEST(Errors, OpenclCodesAreNamed) {

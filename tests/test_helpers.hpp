@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <phongcl/detail/measure.hpp>
 #include <phongcl/phongcl.hpp>
-#include <phongcl/testing/measure.hpp>
 #include <phongcl/testing/stress.hpp>
 
 namespace phongcl::testing {

@@ -13,7 +13,7 @@
 #include <map>
 #include <mutex>
 #include <phongcl/context.hpp>
-#include <phongcl/testing/measure.hpp>
+#include <phongcl/detail/measure.hpp>
 #include <tuple>
 
 namespace phongcl {
@@ -189,6 +189,6 @@ void clear_program_cache() {
   programs.clear();
 }
 
-std::size_t program_build_count() { return builds.load(); }
+std::size_t detail::program_build_count() { return builds.load(); }
 
 }  // namespace phongcl

@@ -13,9 +13,9 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <phongcl/context.hpp>
+#include <phongcl/detail/measure.hpp>  // median, as the benchmarks take it
 #include <phongcl/error.hpp>
 #include <phongcl/scenes.hpp>
-#include <phongcl/testing/measure.hpp>  // median, as the benchmarks take it
 #include <phongcl/tuning.hpp>
 #include <set>
 #include <sstream>
@@ -295,7 +295,7 @@ TuneResult tune_device(int device_index, const TuneOptions& options) {
     for (std::size_t i = 0; i < result.candidates.size(); ++i) {
       TuneCandidate& c = result.candidates[i];
       if (c.mode != mode) continue;
-      c.seconds_median = median(seconds[i]);
+      c.seconds_median = detail::median(seconds[i]);
       if (c.is_default) default_seconds = c.seconds_median;
       if (best_seconds == 0 || c.seconds_median < best_seconds) {
         best_seconds = c.seconds_median;
