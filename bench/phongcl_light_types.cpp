@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <phongcl/detail/measure.hpp>
 #include <phongcl/phongcl.hpp>
 #include <phongcl/testing/measure.hpp>
 #include <string>
@@ -102,7 +103,8 @@ int main(int argc, char** argv) {
         row.whole.push_back(
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
         row.kernel.push_back(
-            context.time_shade(row.input.gbuffer, row.input.scene, options, 1).front());
+            phongcl::detail::time_kernel(context, row.input.gbuffer, row.input.scene, options, 1)
+                .front());
       }
     }
     std::printf("%dx%d, %d lights, median of %d rounds, device %s\n", size, size, lights, repeat,

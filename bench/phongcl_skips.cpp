@@ -14,6 +14,7 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <phongcl/detail/measure.hpp>
 
 #include "baselines.hpp"
 #include "variants.hpp"
@@ -64,8 +65,8 @@ Timing time_phongcl(phongcl::Context& context, const phongcl::SceneAndGBuffer& i
   Timing timing;
   phongcl::ShadeOptions options = shade_options(mode, tolerance, zero_copy);
   options.stats = &timing.stats;
-  std::vector<double> seconds =
-      context.time_shade(input.gbuffer, input.scene, options, repeat + 1, &timing.image);
+  std::vector<double> seconds = phongcl::detail::time_kernel(context, input.gbuffer, input.scene,
+                                                             options, repeat + 1, &timing.image);
   seconds.erase(seconds.begin());  // the first run builds the program
   timing.kernel = phongcl::bench::median(seconds);
   return timing;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <phongcl/detail/measure.hpp>
 
 #include "baselines.hpp"
 
@@ -145,7 +146,7 @@ std::vector<double> Runner::time(Variant variant, const SceneAndGBuffer& input, 
     return time_calls(repeat, warm_up, [&] { context_.shade(gbuffer, scene, options, output); });
   }
   std::vector<double> seconds =
-      context_.time_shade(gbuffer, scene, options, repeat + (warm_up ? 1 : 0), &output);
+      detail::time_kernel(context_, gbuffer, scene, options, repeat + (warm_up ? 1 : 0), &output);
   if (warm_up) seconds.erase(seconds.begin());
   return seconds;
 }

@@ -44,7 +44,7 @@ SceneAndGBuffer make_input(int size, int lights, float shininess, int materials 
 // How a run is timed. Whole: a steady clock around one whole call (for phongcl a
 // Context::shade, culling, transfers, kernel and read-back; for the baselines and Halide
 // their one function). Kernel: for phongcl the shading kernel's device time
-// (Context::time_shade, profiling events); the others have no kernel of their own and are
+// (detail::time_kernel, profiling events); the others have no kernel of their own and are
 // timed whole. Whole into: a whole call into the same output image every time, its memory
 // reused (relighting one G-buffer frame after frame).
 enum class Timing { whole, whole_into, kernel };

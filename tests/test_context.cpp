@@ -174,13 +174,13 @@ TEST(ZeroCopy, GivesTheSameBitsAsCopiedBuffers) {
   }
 }
 
-TEST(ContextTiming, TimeShadeTakesAModeAndTimesEachRun) {
+TEST(ContextTiming, TimeKernelTakesAModeAndTimesEachRun) {
   SyntheticOptions options;
   options.width = options.height = 64;
   options.light_count = 4;
   const SceneAndGBuffer input = make_synthetic(options);
   const std::vector<double> seconds =
-      shared_context().time_shade(input.gbuffer, input.scene, Mode::fast, 3);
+      detail::time_kernel(shared_context(), input.gbuffer, input.scene, Mode::fast, 3);
   ASSERT_EQ(seconds.size(), 3u);
   for (double s : seconds) EXPECT_GT(s, 0);
 }

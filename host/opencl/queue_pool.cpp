@@ -11,7 +11,7 @@ QueuePool::QueuePool(cl::Context context, cl::Device device)
 
 cl::CommandQueue QueuePool::create_queue() const {
   try {
-    // Profiling is on for time_shade, which reads kernel start and end times.
+    // Profiling is on for detail::time_kernel, which reads kernel start and end times.
     return cl::CommandQueue(context_, device_, CL_QUEUE_PROFILING_ENABLE);
   } catch (const cl::Error& error) {
     rethrow_opencl(error, "creating a command queue");

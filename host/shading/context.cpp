@@ -7,6 +7,7 @@
 #include <mutex>
 #include <optional>
 #include <phongcl/context.hpp>
+#include <phongcl/detail/measure.hpp>
 #include <phongcl/tuning.hpp>
 
 #include "band_stats.hpp"
@@ -762,22 +763,22 @@ void Context::shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptio
   options.stats->seconds_shade = seconds_since(shade_start);
 }
 
-std::vector<double> Context::time_shade(const GBuffer& gbuffer, const Scene& scene, Mode mode,
-                                        int repeat) {
-  ShadeOptions options;
-  options.mode = mode;
-  return time_shade(gbuffer, scene, options, repeat);
-}
+// Context::Impl is private: detail::time_kernel reaches it through this friend.
+struct detail::ContextAccess {
+  static Context::Impl& impl(Context& context) { return *context.impl_; }
+};
 
-std::vector<double> Context::time_shade(const GBuffer& gbuffer, const Scene& scene,
-                                        const ShadeOptions& options, int repeat, Image* result) {
-  QueuePool::Lease lease = impl_->queues->lend();
-  Impl::Job job = impl_->prepare(lease.queue(), gbuffer, scene, options);
+std::vector<double> detail::time_kernel(Context& context, const GBuffer& gbuffer,
+                                        const Scene& scene, const ShadeOptions& options, int repeat,
+                                        Image* result) {
+  auto& impl = ContextAccess::impl(context);
+  QueuePool::Lease lease = impl.queues->lend();
+  auto job = impl.prepare(lease.queue(), gbuffer, scene, options);
   std::vector<double> seconds;
   try {
     lease.queue().finish();  // uploads are not part of the kernel time
     for (int run = 0; run < repeat; ++run) {
-      cl::Event done = impl_->enqueue(lease.queue(), job);
+      cl::Event done = impl.enqueue(lease.queue(), job);
       if (job.pixel_count == 0) {
         seconds.push_back(0);
         continue;
@@ -790,7 +791,7 @@ std::vector<double> Context::time_shade(const GBuffer& gbuffer, const Scene& sce
   } catch (const cl::Error& error) {
     rethrow_opencl(error, "timing the shading kernel");
   }
-  if (result != nullptr) *result = impl_->read_back(lease.queue(), job);
+  if (result != nullptr) *result = impl.read_back(lease.queue(), job);
   return seconds;
 }
 

@@ -10,6 +10,10 @@
 
 namespace phongcl {
 
+namespace detail {
+struct ContextAccess;  // phongcl/detail/measure.hpp's way to a context's queues (time_kernel)
+}
+
 struct DeviceInfo {
   int index = 0;         // position in list_devices(), as used by --device / PHONGCL_DEVICE
   std::string selector;  // the same device as PLATFORM:N, for example "pocl:0" or "intel:0"
@@ -65,13 +69,8 @@ class PHONGCL_API Context {
   // On an error the contents of `image` are unspecified.
   void shade(const GBuffer& gbuffer, const Scene& scene, const ShadeOptions& options, Image& image);
 
-  // Shading without reading back, for benchmarks: the kernel time only, in seconds.
-  // Uploads once, then runs the kernel `repeat` times and returns each run's time.
-  std::vector<double> time_shade(const GBuffer& gbuffer, const Scene& scene,
-                                 const ShadeOptions& options, int repeat, Image* result = nullptr);
-  std::vector<double> time_shade(const GBuffer& gbuffer, const Scene& scene, Mode mode, int repeat);
-
  private:
+  friend struct detail::ContextAccess;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -6,7 +6,12 @@
 #include <algorithm>
 #include <cstddef>
 #include <phongcl/export.hpp>
+#include <phongcl/types.hpp>
 #include <vector>
+
+namespace phongcl {
+class Context;
+}
 
 namespace phongcl::detail {
 
@@ -20,6 +25,19 @@ inline double median(std::vector<double> values) {
   std::sort(values.begin(), values.end());
   const std::size_t n = values.size();
   return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// The shading kernel's device time on `context`, in seconds, for benchmarks: uploads once,
+// then runs the kernel `repeat` times without reading back and returns each run's time (from
+// its profiling event). `result`, when given, receives the image, read back once at the end.
+PHONGCL_API std::vector<double> time_kernel(Context& context, const GBuffer& gbuffer,
+                                            const Scene& scene, const ShadeOptions& options,
+                                            int repeat, Image* result = nullptr);
+inline std::vector<double> time_kernel(Context& context, const GBuffer& gbuffer, const Scene& scene,
+                                       Mode mode, int repeat) {
+  ShadeOptions options;
+  options.mode = mode;
+  return time_kernel(context, gbuffer, scene, options, repeat);
 }
 
 }  // namespace phongcl::detail
