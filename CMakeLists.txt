@@ -126,6 +126,11 @@ target_link_libraries(phongcl_objects PRIVATE ${PHONGCL_DEPENDENCIES})
 
 add_library(phongcl SHARED $<TARGET_OBJECTS:phongcl_objects>)
 add_library(phongcl::phongcl ALIAS phongcl)
+# Nothing outside namespace phongcl leaves libphongcl.so (cmake/phongcl.map): the std::
+# templates the library instantiates are visible by libstdc++'s own declarations.
+set(PHONGCL_VERSION_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/cmake/phongcl.map)
+target_link_options(phongcl PRIVATE "LINKER:--version-script=${PHONGCL_VERSION_SCRIPT}")
+set_property(TARGET phongcl APPEND PROPERTY LINK_DEPENDS ${PHONGCL_VERSION_SCRIPT})
 target_include_directories(phongcl
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

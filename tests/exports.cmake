@@ -11,8 +11,7 @@ foreach(wanted "phongcl::Context::shade" "phongcl::load_gbuffer" "typeinfo for p
     message(FATAL_ERROR "libphongcl.so does not export ${wanted}")
   endif()
 endforeach()
-# Symbols whose own name is internal (std:: templates over other libraries' types are
-# libstdc++'s to export, not ours).
+# Symbols of namespace phongcl whose own name is internal.
 foreach(internal "phongcl::build_tile_lights" "phongcl::cached_program" "phongcl::QueuePool"
                  "nlohmann::" "simdjson::" "OpenImageIO_v")
   string(REGEX MATCH "[0-9a-f]+ [A-Za-z] ${internal}" found "${symbols}")
@@ -20,4 +19,13 @@ foreach(internal "phongcl::build_tile_lights" "phongcl::cached_program" "phongcl
     message(FATAL_ERROR "libphongcl.so exports an internal symbol: ${found}")
   endif()
 endforeach()
+# And nothing outside namespace phongcl (cmake/phongcl.map): what is left once the lines of
+# phongcl's functions, objects, typeinfo and vtables are taken out must be empty.
+string(REGEX REPLACE
+  "[0-9a-f]+ [A-Za-z] ((typeinfo name|typeinfo|vtable) for )?phongcl::[^\n]*\n" ""
+  others "${symbols}")
+string(STRIP "${others}" others)
+if(NOT others STREQUAL "")
+  message(FATAL_ERROR "libphongcl.so exports symbols outside namespace phongcl:\n${others}")
+endif()
 message(STATUS "libphongcl.so exports the API only")
