@@ -49,6 +49,19 @@ StressCase base_case(std::uint32_t seed) {
   return base;
 }
 
+// base_case's first 256 pixels as 16 x 16, for the cases with 65,536 lights.
+StressCase small_case(std::uint32_t seed) {
+  StressCase c = base_case(seed);
+  const GBuffer source = c.gbuffer;
+  c.gbuffer = GBuffer(16, 16);
+  for (std::size_t i = 0; i < c.gbuffer.pixel_count(); ++i) {
+    c.gbuffer.set_pixel(i, {source.position_x[i], source.position_y[i], source.position_z[i]},
+                        {source.normal_x[i], source.normal_y[i], source.normal_z[i]},
+                        int32_t(i % 4));
+  }
+  return c;
+}
+
 void scale_geometry(StressCase& c, float factor, Vec3 offset = {0, 0, 0}) {
   auto move = [&](float& value, int axis) { value = value * factor + offset[axis]; };
   for (std::size_t i = 0; i < c.gbuffer.pixel_count(); ++i) {
@@ -266,17 +279,7 @@ std::vector<StressCase> stress_cases() {
     add(std::move(c), "grazing", exponent_name("diffuse only, tilted, cos(theta_n) about", cosine));
   }
   {
-    StressCase c = base_case(6);
-    c.gbuffer = GBuffer(16, 16);
-    StressCase source = base_case(6);
-    for (std::size_t i = 0; i < c.gbuffer.pixel_count(); ++i) {
-      c.gbuffer.set_pixel(
-          i,
-          {source.gbuffer.position_x[i], source.gbuffer.position_y[i],
-           source.gbuffer.position_z[i]},
-          {source.gbuffer.normal_x[i], source.gbuffer.normal_y[i], source.gbuffer.normal_z[i]},
-          int32_t(i % 4));
-    }
+    StressCase c = small_case(6);
     std::mt19937 rng(6);
     c.scene.lights.clear();
     for (int m = 0; m < 65536; ++m) {
@@ -367,17 +370,7 @@ std::vector<StressCase> stress_cases() {
     add(std::move(c), "spot", "axes parallel to the surface");
   }
   {
-    StressCase c = base_case(14);
-    c.gbuffer = GBuffer(16, 16);
-    StressCase source = base_case(14);
-    for (std::size_t i = 0; i < c.gbuffer.pixel_count(); ++i) {
-      c.gbuffer.set_pixel(
-          i,
-          {source.gbuffer.position_x[i], source.gbuffer.position_y[i],
-           source.gbuffer.position_z[i]},
-          {source.gbuffer.normal_x[i], source.gbuffer.normal_y[i], source.gbuffer.normal_z[i]},
-          int32_t(i % 4));
-    }
+    StressCase c = small_case(14);
     std::mt19937 rng(14);
     c.scene.lights.clear();
     for (int m = 0; m < 65536; ++m) {
