@@ -106,14 +106,13 @@ add_library(phongcl_objects OBJECT
   host/io/atomic_file.cpp
   host/scenes/scenes.cpp
   host/shading/compare.cpp
-  host/scenes/stress.cpp
   host/shading/culling.cpp
   host/shading/tuning.cpp
   ${PHONGCL_EMBEDDED})
 set_target_properties(phongcl_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 # host/ by role: opencl/ (devices, programs, queues, errors), io/ (files), shading/ (a
-# shade and what serves it), scenes/ (procedural scenes and the stress cases).
+# shade and what serves it), scenes/ (procedural scenes). The stress cases are testing/'s.
 target_include_directories(phongcl_objects
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${PHONGCL_PRIVATE_INCLUDES})
 set(PHONGCL_OPENCL_DEFINITIONS
@@ -128,6 +127,11 @@ target_link_libraries(phongcl_objects PRIVATE ${PHONGCL_DEPENDENCIES})
 
 add_library(phongcl SHARED $<TARGET_OBJECTS:phongcl_objects>)
 add_library(phongcl::phongcl ALIAS phongcl)
+# Nothing outside namespace phongcl leaves libphongcl.so (cmake/phongcl.map): the std::
+# templates the library instantiates are visible by libstdc++'s own declarations.
+set(PHONGCL_VERSION_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/cmake/phongcl.map)
+target_link_options(phongcl PRIVATE "LINKER:--version-script=${PHONGCL_VERSION_SCRIPT}")
+set_property(TARGET phongcl APPEND PROPERTY LINK_DEPENDS ${PHONGCL_VERSION_SCRIPT})
 target_include_directories(phongcl
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -139,6 +143,10 @@ target_include_directories(phongcl_internal
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${PHONGCL_PRIVATE_INCLUDES})
 target_compile_definitions(phongcl_internal PUBLIC ${PHONGCL_OPENCL_DEFINITIONS})
 target_link_libraries(phongcl_internal PUBLIC ${PHONGCL_DEPENDENCIES})
+
+# What the tests, the benchmarks and the tool's stress command use beside the API
+# (phongcl_testing): not part of libphongcl, not installed.
+add_subdirectory(testing)
 
 # Several machines (docs/cli.md): Open MPI from Debian (openmpi-bin, libopenmpi-dev), an
 # optional part of the tool; without it the tool is built without, and its MPI tests skip.
@@ -160,7 +168,8 @@ if(PHONGCL_MPI)
 endif()
 set_target_properties(phongcl_tool PROPERTIES OUTPUT_NAME phongcl)
 target_compile_options(phongcl_tool PRIVATE ${PHONGCL_WARNINGS})
-target_link_libraries(phongcl_tool PRIVATE phongcl CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(phongcl_tool PRIVATE phongcl_testing phongcl CLI11::CLI11
+  nlohmann_json::nlohmann_json)
 target_compile_definitions(phongcl_tool PRIVATE PHONGCL_VERSION="${PROJECT_VERSION}")
 
 # Synthetic frame sequences for scripts/sequence_bench.sh (not installed).
