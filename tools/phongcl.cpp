@@ -151,6 +151,14 @@ phongcl::DeviceGroup open_device_group(const std::optional<std::string>& device,
   return phongcl::DeviceGroup(phongcl::parse_device_list(device_list));
 }
 
+// `options` asking for the stage statistics, into `stats`, where `wanted`: the one place the
+// tool sets ShadeOptions::stats.
+phongcl::ShadeOptions with_stats(phongcl::ShadeOptions options, phongcl::ShadeStats& stats,
+                                 bool wanted = true) {
+  if (wanted) options.stats = &stats;
+  return options;
+}
+
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -322,11 +330,10 @@ struct BenchPlan {
 // in turn, so that a load on the machine falls on all of them alike).
 int measure_rows(phongcl::Context& context, const BenchInput& input, std::vector<BenchRow>& rows,
                  const BenchPlan& plan) {
-  auto options_of = [](const BenchRow& row, phongcl::ShadeStats* stats) {
+  auto options_of = [](const BenchRow& row) {
     phongcl::ShadeOptions options;
     options.mode = row.mode;
     options.tolerance = row.tolerance;
-    options.stats = stats;
     return options;
   };
   // Warm-up: builds each program (before the reference's, so that each row's first build
@@ -337,7 +344,8 @@ int measure_rows(phongcl::Context& context, const BenchInput& input, std::vector
       first_images.push_back(shade_with_halide(row.halide, row.halide_schedule, input));
       continue;
     }
-    first_images.push_back(context.shade(input.gbuffer, input.scene, options_of(row, &row.stats)));
+    first_images.push_back(
+        context.shade(input.gbuffer, input.scene, with_stats(options_of(row), row.stats)));
     row.first_build = row.stats.seconds_build;
   }
   const phongcl::Image reference =
@@ -361,9 +369,9 @@ int measure_rows(phongcl::Context& context, const BenchInput& input, std::vector
         row.shade.push_back(seconds_since(shade_start));
         continue;
       }
-      context.shade(input.gbuffer, input.scene, options_of(row, nullptr), image);
+      context.shade(input.gbuffer, input.scene, options_of(row), image);
       row.shade.push_back(seconds_since(shade_start));
-      context.shade(input.gbuffer, input.scene, options_of(row, &row.stats), image);
+      context.shade(input.gbuffer, input.scene, with_stats(options_of(row), row.stats), image);
       row.kernel.push_back(row.stats.seconds_kernel);
       row.cull.push_back(row.stats.seconds_cull);
       row.build.push_back(row.stats.seconds_build);
@@ -979,7 +987,7 @@ int main(int argc, char** argv) {
           aov_option->count() > 0 && (aov_kind == "lightcount" || aov_kind == "all");
       options.tolerance = tolerance;
       phongcl::ShadeStats shade_stats;
-      if (stats) options.stats = &shade_stats;
+      options = with_stats(options, shade_stats, stats);
       if (aov_option->count() > 0 && !has_extension(render_out, ".exr")) {
         throw phongcl::Error(render_out +
                              ": --aov adds EXR channels, which a PNG or JPEG cannot hold; use "
