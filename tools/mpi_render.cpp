@@ -11,6 +11,8 @@
 #include <tuple>
 #include <vector>
 
+#include "report.hpp"
+
 #ifdef PHONGCL_HAVE_MPI
 #include <mpi.h>
 #endif
@@ -38,7 +40,7 @@ MpiJob::MpiJob(int& argc, char**& argv) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
   if (provided < MPI_THREAD_SERIALIZED && size_ > 1) {
-    if (rank_ == 0) std::fprintf(stderr, "phongcl: this MPI has no MPI_THREAD_SERIALIZED\n");
+    report_error(*this, "this MPI has no MPI_THREAD_SERIALIZED", MetBy::every_rank);
     MPI_Abort(MPI_COMM_WORLD, 1);
   }
 }
@@ -154,7 +156,7 @@ int render_frames_over_ranks(const MpiJob& job, DeviceGroup& devices,
   MPI_Allreduce(&failed_frame, &first_failure, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
   MPI_Reduce(&frames_done, &total, 1, MPI_INT, MPI_SUM, 0, MPI_COMM_WORLD);
   if (first_failure != INT_MAX) {
-    if (failed_frame == first_failure) std::fprintf(stderr, "phongcl: %s\n", message.c_str());
+    if (failed_frame == first_failure) report_error(job, message);
     return 1;
   }
   std::vector<int> per_rank(std::size_t(job.size()), 0);
@@ -162,8 +164,8 @@ int render_frames_over_ranks(const MpiJob& job, DeviceGroup& devices,
   if (job.rank() == 0) {
     std::string counts;
     for (int count : per_rank) counts += (counts.empty() ? "" : ", ") + std::to_string(count);
-    std::printf("wrote %d frames: %s (%d ranks, frames per rank: %s)\n", total,
-                sequence.out_pattern.c_str(), job.size(), counts.c_str());
+    report_written("%d frames: %s (%d ranks, frames per rank: %s)", total,
+                   sequence.out_pattern.c_str(), job.size(), counts.c_str());
   }
   return 0;
 }
@@ -204,7 +206,7 @@ int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices,
     // The lowest failing rank speaks (rank 0 for an input error).
     int failing_rank = failed ? job.rank() : INT_MAX, lowest = INT_MAX;
     MPI_Allreduce(&failing_rank, &lowest, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-    if (job.rank() == lowest) std::fprintf(stderr, "phongcl: %s\n", message.c_str());
+    if (job.rank() == lowest) report_error(job, message);
     return 1;
   }
 
@@ -229,12 +231,12 @@ int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices,
   if (job.rank() == 0) {
     try {
       save_image(image, out, save);
-      std::printf("wrote %s (%d ranks, bands of", out.c_str(), job.size());
-      for (int c : counts) std::printf(" %d", c / std::max(1, width));
-      std::printf(" rows)\n");
+      std::string bands;
+      for (int c : counts) bands += " " + std::to_string(c / std::max(1, width));
+      report_written("%s (%d ranks, bands of%s rows)", out.c_str(), job.size(), bands.c_str());
       if (written) written(image);
     } catch (const Error& error) {
-      std::fprintf(stderr, "phongcl: %s\n", error.what());
+      report_error(job, error.what());
       status = 1;
     }
   }
@@ -246,9 +248,9 @@ int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices,
 
 MpiJob::MpiJob(int&, char**&) {
   if (started_by_mpirun()) {
-    std::fprintf(stderr,
-                 "phongcl: started by mpirun, but built without MPI (install "
-                 "libopenmpi-dev and build again); running as one process\n");
+    report_error(*this,
+                 "started by mpirun, but built without MPI (install libopenmpi-dev and build "
+                 "again); running as one process");
   }
 }
 

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "mpi_render.hpp"
+#include "report.hpp"
 #ifdef PHONGCL_HAVE_HALIDE
 #include "halide_baseline.hpp"
 #endif
@@ -39,6 +40,9 @@ extern const char* const plot_source;  // bench/plot.py, embedded by CMake
 namespace {
 
 namespace fs = std::filesystem;
+using phongcl::tool::MetBy;
+using phongcl::tool::report_error;
+using phongcl::tool::report_written;
 
 // Refuses to run when an output (derived ones, such as the heat map, included) is one of the
 // inputs of any frame: the same file on disk, through a link or another spelling of its
@@ -216,8 +220,8 @@ void save_light_count_heat_map(const phongcl::Image& image, const std::string& o
   }
   const std::string path = light_count_heat_map_path(out);
   phongcl::save_image(heat, path);
-  std::printf("wrote %s (lights per tile: black 0, red %.0f, yellow %.0f, white %.0f)\n",
-              path.c_str(), double(most) / 3, 2 * double(most) / 3, double(most));
+  report_written("%s (lights per tile: black 0, red %.0f, yellow %.0f, white %.0f)", path.c_str(),
+                 double(most) / 3, 2 * double(most) / 3, double(most));
 }
 
 bool has_extension(const std::string& path, const std::string& extension) {
@@ -916,11 +920,9 @@ int main(int argc, char** argv) {
       names += (c == 0 ? "" : c + 1 == commands.size() ? " or " : ", ") + commands[c]->get_name();
     }
     // Through Error, which caps what it echoes (docs/hardening.md), as every message.
-    std::cerr << "phongcl: "
-              << phongcl::Error("unknown command '" + std::string(argv[1]) + "' (expected " +
-                                names + "; see phongcl --help)")
-                     .what()
-              << "\n";
+    report_error(mpi, phongcl::Error("unknown command '" + std::string(argv[1]) + "' (expected " +
+                                     names + "; see phongcl --help)")
+                          .what());
     return 1;
   }
   try {
@@ -931,12 +933,10 @@ int main(int argc, char** argv) {
     return app.exit(version);
   } catch (const CLI::ParseError& error) {
     const std::string unknown = unknown_option_message(app, argc, argv);
-    std::cerr << "phongcl: "
-              << phongcl::Error((unknown.empty() ? std::string(error.what()) : unknown) +
-                                " (see phongcl " + (argc >= 2 && argv[1][0] != '-' ? argv[1] : "") +
-                                " --help)")
-                     .what()
-              << "\n";
+    report_error(mpi, phongcl::Error((unknown.empty() ? std::string(error.what()) : unknown) +
+                                     " (see phongcl " +
+                                     (argc >= 2 && argv[1][0] != '-' ? argv[1] : "") + " --help)")
+                          .what());
     return 1;
   }
   if (app.get_subcommands().empty()) {  // bare 'phongcl': what it can do
@@ -974,7 +974,7 @@ int main(int argc, char** argv) {
       prepare_outputs(outputs, {});
       phongcl::Context context = open_context(device);
       phongcl::save_image(context.shade(input.gbuffer, input.scene, mode), demo_out, save_options);
-      std::printf("wrote %s\n", demo_out.c_str());
+      report_written("%s", demo_out.c_str());
       if (!demo_gbuffer_out.empty()) phongcl::save_gbuffer(input.gbuffer, demo_gbuffer_out);
       if (!demo_scene_out.empty()) phongcl::save_scene(input.scene, demo_scene_out);
       return 0;
@@ -1045,8 +1045,8 @@ int main(int argc, char** argv) {
           return phongcl::tool::render_frames_over_ranks(mpi, devices, sequence);
         }
         phongcl::render_sequence(devices, sequence);
-        std::printf("wrote %d frames: %s\n", sequence.last_frame - sequence.first_frame + 1,
-                    render_out.c_str());
+        report_written("%d frames: %s", sequence.last_frame - sequence.first_frame + 1,
+                       render_out.c_str());
         return 0;
       }
       const Clock::time_point load_start = Clock::now();
@@ -1057,7 +1057,7 @@ int main(int argc, char** argv) {
       if (has_extension(render_out, ".exr") && !options.light_count_aov) {
         phongcl::shade_file_to_exr(devices, gbuffer_path, scene, options, render_out, save_options,
                                    limits);
-        std::printf("wrote %s\n", render_out.c_str());
+        report_written("%s", render_out.c_str());
         if (stats) print_stats(shade_stats, -1, seconds_since(load_start), true);
         return 0;
       }
@@ -1067,7 +1067,7 @@ int main(int argc, char** argv) {
       const phongcl::Image image = devices.shade(gbuffer, scene, options);
       const Clock::time_point save_start = Clock::now();
       phongcl::save_image(image, render_out, save_options);
-      std::printf("wrote %s\n", render_out.c_str());
+      report_written("%s", render_out.c_str());
       if (options.light_count_aov) save_light_count_heat_map(image, render_out);
       if (stats) print_stats(shade_stats, seconds_load, seconds_since(save_start));
       return 0;
@@ -1124,18 +1124,18 @@ int main(int argc, char** argv) {
       }
       if (!plot_path.empty()) {
         draw_plot(table, plot_path);
-        if (!json) std::printf("wrote %s\n", plot_path.c_str());
+        if (!json) report_written("%s", plot_path.c_str());
       }
       return 0;
     }
   } catch (const phongcl::Error& error) {
-    if (mpi.rank() == 0) std::cerr << "phongcl: " << error.what() << "\n";
+    report_error(mpi, error.what(), MetBy::every_rank);
     return 1;
   } catch (const std::bad_alloc&) {
-    std::cerr << "phongcl: out of memory\n";
+    report_error(mpi, "out of memory");
     return 1;
   } catch (const std::exception& error) {
-    std::cerr << "phongcl: unexpected error: " << error.what() << "\n";
+    report_error(mpi, std::string("unexpected error: ") + error.what());
     return 1;
   }
   return 1;
