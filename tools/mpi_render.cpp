@@ -28,6 +28,12 @@ bool started_by_mpirun() {
 
 }  // namespace
 
+void write_frame(const FrameJob& frame, const Image& image, const std::string& detail) {
+  save_image(image, frame.out, frame.save);
+  report_written("%s%s", frame.out.c_str(), detail.c_str());
+  if (frame.written) frame.written(image, frame.out);
+}
+
 #ifdef PHONGCL_HAVE_MPI
 
 MpiJob::MpiJob(int& argc, char**& argv) {
@@ -97,6 +103,51 @@ void serve_frames(MPI_Comm comm, int ranks, FrameDealer& dealer) {
   }
 }
 
+// Called by every rank once it has tried its part, with `failure` INT_MAX where it did not
+// fail: whether any rank failed (every rank gets the same answer). The failing rank with
+// the lowest `failure` (the frame it failed on, or its rank number) prints its `message`.
+bool any_rank_failed(const MpiJob& job, int failure, const std::string& message) {
+  int first = INT_MAX;
+  MPI_Allreduce(&failure, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+  if (first == INT_MAX) return false;
+  if (failure == first) report_error(job, message);
+  return true;
+}
+
+// This rank's band {first row, rows} of a frame `height` rows tall: whole 16-row steps
+// (whole culling tiles, vectors and zip blocks of the file), the rest to the last rank.
+std::pair<int, int> band_of_rank(const MpiJob& job, int height) {
+  const int steps = (height + 15) / 16;
+  const int first_row = std::min(height, steps * job.rank() / job.size() * 16);
+  const int end_row = job.rank() + 1 == job.size()
+                          ? height
+                          : std::min(height, steps * (job.rank() + 1) / job.size() * 16);
+  return {first_row, end_row - first_row};
+}
+
+// Every rank's band (`rows` rows from `first_row`) gathered channel by channel into rank
+// 0's image; the other ranks' stays empty. `counts`: the pixels of each rank's band.
+Image gather_bands(const MpiJob& job, const Image& band, int width, int height, int first_row,
+                   int rows, std::vector<int>& counts) {
+  counts.assign(std::size_t(job.size()), 0);
+  std::vector<int> offsets(std::size_t(job.size()));
+  const int count = rows * width, offset = first_row * width;
+  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  MPI_Gather(&offset, 1, MPI_INT, offsets.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  Image image;
+  if (job.rank() == 0) {
+    image.width = width;
+    image.height = height;
+    image.channels = band.channels;
+    image.planes.resize(image.channels.size() * image.pixel_count());
+  }
+  for (std::size_t c = 0; c < band.channels.size(); ++c) {
+    MPI_Gatherv(band.plane(c), count, MPI_FLOAT, job.rank() == 0 ? image.plane(c) : nullptr,
+                counts.data(), offsets.data(), MPI_FLOAT, 0, MPI_COMM_WORLD);
+  }
+  return image;
+}
+
 }  // namespace
 
 int render_frames_over_ranks(const MpiJob& job, DeviceGroup& devices,
@@ -152,13 +203,9 @@ int render_frames_over_ranks(const MpiJob& job, DeviceGroup& devices,
   }
   MPI_Comm_free(&comm);
 
-  int first_failure = INT_MAX, total = 0;
-  MPI_Allreduce(&failed_frame, &first_failure, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+  if (any_rank_failed(job, failed_frame, message)) return 1;
+  int total = 0;
   MPI_Reduce(&frames_done, &total, 1, MPI_INT, MPI_SUM, 0, MPI_COMM_WORLD);
-  if (first_failure != INT_MAX) {
-    if (failed_frame == first_failure) report_error(job, message);
-    return 1;
-  }
   std::vector<int> per_rank(std::size_t(job.size()), 0);
   MPI_Gather(&frames_done, 1, MPI_INT, per_rank.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
   if (job.rank() == 0) {
@@ -170,71 +217,35 @@ int render_frames_over_ranks(const MpiJob& job, DeviceGroup& devices,
   return 0;
 }
 
-int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices,
-                                  const std::string& gbuffer_path, const std::string& scene_path,
-                                  const std::string& out, const ShadeOptions& options,
-                                  const SaveOptions& save, const Limits& limits,
-                                  const std::function<void(const Image&)>& written) {
+int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices, const FrameJob& frame) {
   // Every rank reads the scene and its band's rows of the G-buffer (a shared file system)
   // and shades them. An error in the whole file is met by every rank; the lowest failing
   // rank reports it, which for an error in some rows is the one whose band holds the first.
-  Scene scene;
-  Image band_image;
+  Image band;
   std::string message;
   int width = 0, height = 0, first_row = 0, rows = 0;
   try {
-    scene = load_scene(scene_path, limits);
-    std::tie(width, height) = gbuffer_size(gbuffer_path, limits);
-    // Bands of whole 16-row steps (whole culling tiles, vectors and zip blocks of the
-    // file), the rest to the last.
-    const int steps = (height + 15) / 16;
-    first_row = std::min(height, steps * job.rank() / job.size() * 16);
-    const int end_row = job.rank() + 1 == job.size()
-                            ? height
-                            : std::min(height, steps * (job.rank() + 1) / job.size() * 16);
-    rows = end_row - first_row;
+    const Scene scene = load_scene(frame.scene_path, frame.limits);
+    std::tie(width, height) = gbuffer_size(frame.gbuffer_path, frame.limits);
+    std::tie(first_row, rows) = band_of_rank(job, height);
     // The shade checks the band's material indices, naming pixels by their frame row.
-    band_image = devices.shade(
-        load_gbuffer_rows(gbuffer_path, first_row, rows, limits, colour_passes_used(scene)), scene,
-        options);
+    band = devices.shade(load_gbuffer_rows(frame.gbuffer_path, first_row, rows, frame.limits,
+                                           colour_passes_used(scene)),
+                         scene, frame.shade);
   } catch (const Error& error) {
     message = error.what();
   }
-  int failed = message.empty() ? 0 : 1, any_failed = 0;
-  MPI_Allreduce(&failed, &any_failed, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-  if (any_failed != 0) {
-    // The lowest failing rank speaks (rank 0 for an input error).
-    int failing_rank = failed ? job.rank() : INT_MAX, lowest = INT_MAX;
-    MPI_Allreduce(&failing_rank, &lowest, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-    if (job.rank() == lowest) report_error(job, message);
-    return 1;
-  }
+  // The lowest failing rank speaks (rank 0 for an input error).
+  if (any_rank_failed(job, message.empty() ? INT_MAX : job.rank(), message)) return 1;
 
-  // Gather the bands channel by channel into rank 0's image.
-  const std::size_t band_pixels = std::size_t(rows) * std::size_t(width);
-  std::vector<int> counts(std::size_t(job.size())), offsets(std::size_t(job.size()));
-  const int count = int(band_pixels), offset = first_row * width;
-  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
-  MPI_Gather(&offset, 1, MPI_INT, offsets.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
-  Image image;
-  if (job.rank() == 0) {
-    image.width = width;
-    image.height = height;
-    image.channels = band_image.channels;
-    image.planes.resize(image.channels.size() * image.pixel_count());
-  }
-  for (std::size_t c = 0; c < band_image.channels.size(); ++c) {
-    MPI_Gatherv(band_image.plane(c), count, MPI_FLOAT, job.rank() == 0 ? image.plane(c) : nullptr,
-                counts.data(), offsets.data(), MPI_FLOAT, 0, MPI_COMM_WORLD);
-  }
+  std::vector<int> counts;
+  const Image image = gather_bands(job, band, width, height, first_row, rows, counts);
   int status = 0;
   if (job.rank() == 0) {
+    std::string bands = " (" + std::to_string(job.size()) + " ranks, bands of";
+    for (int c : counts) bands += " " + std::to_string(c / std::max(1, width));
     try {
-      save_image(image, out, save);
-      std::string bands;
-      for (int c : counts) bands += " " + std::to_string(c / std::max(1, width));
-      report_written("%s (%d ranks, bands of%s rows)", out.c_str(), job.size(), bands.c_str());
-      if (written) written(image);
+      write_frame(frame, image, bands + " rows)");
     } catch (const Error& error) {
       report_error(job, error.what());
       status = 1;
@@ -258,12 +269,7 @@ MpiJob::~MpiJob() = default;
 
 int render_frames_over_ranks(const MpiJob&, DeviceGroup&, const SequenceOptions&) { return 1; }
 
-int render_split_frame_over_ranks(const MpiJob&, DeviceGroup&, const std::string&,
-                                  const std::string&, const std::string&, const ShadeOptions&,
-                                  const SaveOptions&, const Limits&,
-                                  const std::function<void(const Image&)>&) {
-  return 1;
-}
+int render_split_frame_over_ranks(const MpiJob&, DeviceGroup&, const FrameJob&) { return 1; }
 
 #endif
 

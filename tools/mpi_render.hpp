@@ -37,13 +37,22 @@ class MpiJob {
 int render_frames_over_ranks(const MpiJob& job, DeviceGroup& devices,
                              const SequenceOptions& sequence);
 
+// One frame to render: what it reads, how it is shaded and written, and what the tool
+// writes after the image (the light-count heat map; unset: nothing).
+struct FrameJob {
+  std::string gbuffer_path, scene_path, out;
+  ShadeOptions shade;
+  SaveOptions save;
+  Limits limits;
+  std::function<void(const Image& image, const std::string& out)> written;
+};
+
+// Writes `image` to `frame.out`, says so ("wrote <out><detail>"), then calls `written`.
+void write_frame(const FrameJob& frame, const Image& image, const std::string& detail = "");
+
 // One frame in bands of rows, one per rank (multiples of 16 rows), gathered on rank 0,
-// which writes `out` and calls `written` with the image. Returns the exit code for every
-// rank; an input error is printed once, by rank 0.
-int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices,
-                                  const std::string& gbuffer_path, const std::string& scene_path,
-                                  const std::string& out, const ShadeOptions& options,
-                                  const SaveOptions& save, const Limits& limits,
-                                  const std::function<void(const Image&)>& written);
+// which writes it (write_frame). Returns the exit code for every rank; an input error is
+// printed once, by rank 0.
+int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices, const FrameJob& frame);
 
 }  // namespace phongcl::tool

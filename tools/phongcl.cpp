@@ -1014,11 +1014,10 @@ int main(int argc, char** argv) {
       prepare_outputs(outputs, inputs);
       phongcl::DeviceGroup devices = open_device_group(device, device_list);
       if (mpi.active() && split_frame) {
-        return phongcl::tool::render_split_frame_over_ranks(
-            mpi, devices, gbuffer_path, scene_path, render_out, options, save_options, limits,
-            [&](const phongcl::Image& image) {
-              if (options.light_count_aov) save_light_count_heat_map(image, render_out);
-            });
+        phongcl::tool::FrameJob frame{gbuffer_path, scene_path,   render_out,
+                                      options,      save_options, limits};
+        if (options.light_count_aov) frame.written = save_light_count_heat_map;
+        return phongcl::tool::render_split_frame_over_ranks(mpi, devices, frame);
       }
       if (!frames.empty()) {
         phongcl::SequenceOptions sequence;
