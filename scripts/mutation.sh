@@ -76,8 +76,8 @@ mutations=(
   "a device group's statistics not reset per shade|host/shading/device_group.cpp|if (options.stats != nullptr) *options.stats = ShadeStats{};||BandStats.ADeviceGroup*"
   "banded output from a file reads no colour passes|host/shading/shade_to_exr.cpp|const std::vector<std::string> passes = colour_passes_used(scene);|const std::vector<std::string> passes;|RendererFiles.ABorderRender*"
   "tool: output checked against the inputs of the first frame only|tools/phongcl.cpp|for (int frame = frames->first; frame <= frames->second; ++frame) {|for (int frame = frames->first; frame <= frames->first; ++frame) {|ToolFrames.AnOutput*"
-  "tool: frames read without the limit options|tools/phongcl.cpp|sequence.limits = limits;|sequence.limits = phongcl::Limits{};|ToolFrames.TheLimits*"
-  "tool: render without its --tolerance|tools/phongcl.cpp|options.tolerance = tolerance;|options.tolerance = 0;|ToolFrames.EveryFrame*"
+  "tool: frames read without the limit options|tools/phongcl.cpp|sequence.limits = frame.limits;|sequence.limits = phongcl::Limits{};|ToolFrames.TheLimits*"
+  "tool: render without its --tolerance|tools/phongcl.cpp|options.tolerance = render.tolerance;|options.tolerance = 0;|ToolFrames.EveryFrame*"
   "scene keys given twice let through|host/io/scene_io.cpp|if (seen(index)) problem =|if (false && seen(index)) problem =|IoTest.Scene*"
   "scene numbers written with 6 digits|host/io/scene_io.cpp|std::to_chars(buffer, buffer + sizeof buffer, value);|std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 6);|IoTest.*RoundTrip*"
 )

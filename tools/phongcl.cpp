@@ -732,7 +732,345 @@ std::string unknown_option_message(CLI::App& app, int argc, char** argv) {
   return "";
 }
 
-void print_info() {
+// The commands: for each, its options, the function adding them to its CLI11 command, and
+// the function running it (its exit status; errors are thrown as phongcl::Error).
+
+const char* const device_help =
+    "OpenCL device: its index or PLATFORM:N such as pocl:0 or intel:0 (see 'phongcl info'); "
+    "default: PHONGCL_DEVICE, else PoCL's first CPU device, else the first CPU device";
+using DeviceOption = std::optional<std::string>;  // --device, or the default device
+
+struct DemoOptions {
+  std::string out = "demo.png", mode = "precise";
+  phongcl::SaveOptions save;  // --exposure
+  std::string gbuffer_out, scene_out;
+  std::string light_type;  // "": the textbook scene
+};
+
+void add_demo_options(CLI::App* demo, DemoOptions& options) {
+  demo->add_option("--out", options.out, "output image (.png, .jpg or .exr)");
+  demo->add_option("--mode", options.mode, "reference, precise or fast");
+  demo->add_option("--exposure", options.save.exposure, "exposure in stops for 8-bit outputs");
+  demo->add_option("--gbuffer-out", options.gbuffer_out, "also write the demo's G-buffer (EXR)");
+  demo->add_option("--scene-out", options.scene_out, "also write the demo's scene (JSON)");
+  demo->add_option("--light-type", options.light_type,
+                   "instead, the light-type figure: directional, spot or point")
+      ->check(CLI::IsMember({"directional", "spot", "point"}));
+}
+
+int run_demo(const DemoOptions& demo, const DeviceOption& device) {
+  const phongcl::Mode mode = phongcl::parse_mode(demo.mode);
+  const phongcl::SceneAndGBuffer input =
+      demo.light_type.empty()
+          ? phongcl::make_demo()
+          : phongcl::make_light_demo(phongcl::parse_light_type(demo.light_type));
+  std::vector<std::string> outputs = {demo.out};
+  for (const std::string* out : {&demo.gbuffer_out, &demo.scene_out}) {
+    if (!out->empty()) outputs.push_back(*out);
+  }
+  prepare_outputs(outputs, {});
+  phongcl::Context context = open_context(device);
+  phongcl::save_image(context.shade(input.gbuffer, input.scene, mode), demo.out, demo.save);
+  report_written("%s", demo.out.c_str());
+  if (!demo.gbuffer_out.empty()) phongcl::save_gbuffer(input.gbuffer, demo.gbuffer_out);
+  if (!demo.scene_out.empty()) phongcl::save_scene(input.scene, demo.scene_out);
+  return 0;
+}
+
+struct RenderOptions {
+  // Its files (patterns with --frames), --exposure, --compression and the limits; the
+  // shade is made of the options below.
+  phongcl::tool::FrameJob frame;
+  std::string mode = "precise", aov;
+  const CLI::Option* aov_option = nullptr;  // given: with a kind of AOV or without
+  bool stats = false;
+  double tolerance = 0;
+  std::string frames, device_list;
+  bool split_frame = false;
+};
+
+void add_render_options(CLI::App* render, RenderOptions& options) {
+  phongcl::tool::FrameJob& frame = options.frame;
+  render->add_option("--gbuffer", frame.gbuffer_path, "G-buffer EXR")->required();
+  render->add_option("--scene", frame.scene_path, "scene JSON")->required();
+  render->add_option("--out", frame.out, "output image (.exr, .png or .jpg)")->required();
+  render->add_option("--mode", options.mode, "reference, precise or fast");
+  options.aov_option =
+      render
+          ->add_option("--aov", options.aov,
+                       "extra channels: '--aov' ambient, diffuse and specular (EXR); "
+                       "'--aov lightcount' lights per culling tile (EXR channel and a "
+                       "<out>.lightcount.png heat map); '--aov all' both")
+          ->expected(0, 1)
+          ->check(CLI::IsMember({"", "parts", "lightcount", "all"}));
+  render->add_flag("--stats", options.stats,
+                   "print pixel-light pairs evaluated and each stage's time");
+  render
+      ->add_option("--tolerance", options.tolerance,
+                   "skip work that provably changes no pixel by more than this relative "
+                   "amount (default 0: exact)")
+      ->check(CLI::Range(0.0, 1.0));
+  render->add_option("--exposure", frame.save.exposure, "exposure in stops for 8-bit outputs");
+  render->add_option("--compression", frame.save.compression, "compression of EXR outputs")
+      ->check(CLI::IsMember({"zip", "piz", "dwaa", "none"}))
+      ->capture_default_str();
+  render->add_option("--frames", options.frames,
+                     "FIRST-LAST: paths are patterns with %04d for the frame number");
+  render->add_flag("--split-frame", options.split_frame,
+                   "under mpirun: cut the frame into bands of rows over the ranks, gathered and "
+                   "written by rank 0");
+  render->add_option("--devices", options.device_list,
+                     "split each frame across devices: 'all' (of the platform) or 0,1,...");
+  add_limit_options(render, frame.limits);
+}
+
+// The shade a render asks for, but for its statistics (with_stats).
+phongcl::ShadeOptions shade_options(const RenderOptions& render) {
+  phongcl::ShadeOptions options;
+  options.mode = phongcl::parse_mode(render.mode);
+  const bool aov = render.aov_option->count() > 0;
+  options.aov = aov && render.aov != "lightcount";
+  options.light_count_aov = aov && (render.aov == "lightcount" || render.aov == "all");
+  options.tolerance = render.tolerance;
+  return options;
+}
+
+// What a render refuses before it reads anything.
+void check_render_options(const RenderOptions& render, const phongcl::tool::MpiJob& mpi) {
+  if (render.aov_option->count() > 0 && !has_extension(render.frame.out, ".exr")) {
+    throw phongcl::Error(render.frame.out +
+                         ": --aov adds EXR channels, which a PNG or JPEG cannot hold; use "
+                         "an .exr output");
+  }
+  if (mpi.active() && render.frames.empty() && !render.split_frame) {
+    throw phongcl::Error("render under mpirun needs --frames FIRST-LAST or --split-frame");
+  }
+  if (render.split_frame && !render.frames.empty()) {
+    throw phongcl::Error("render: give --frames or --split-frame, not both");
+  }
+}
+
+// Every output and input of every frame, checked once before anything is written.
+void prepare_render_outputs(const phongcl::tool::FrameJob& frame,
+                            std::optional<std::pair<int, int>> frames) {
+  std::vector<std::string> outputs = frame_paths(frame.out, frames);
+  if (frame.shade.light_count_aov) {
+    for (std::size_t i = 0, n = outputs.size(); i < n; ++i) {
+      outputs.push_back(light_count_heat_map_path(outputs[i]));
+    }
+  }
+  std::vector<std::string> inputs = frame_paths(frame.gbuffer_path, frames);
+  for (std::string& scene : frame_paths(frame.scene_path, frames))
+    inputs.push_back(std::move(scene));
+  prepare_outputs(outputs, inputs);
+}
+
+// --frames: the library's sequence (each frame loaded and written while another is
+// shaded), under mpirun dealt to the ranks.
+int render_frames(const phongcl::tool::MpiJob& mpi, phongcl::DeviceGroup& devices,
+                  const phongcl::tool::FrameJob& frame, std::pair<int, int> frames, bool stats) {
+  phongcl::ShadeStats last_frame_stats;  // each frame's come to frame_written
+  phongcl::SequenceOptions sequence;
+  sequence.gbuffer_pattern = frame.gbuffer_path;
+  sequence.scene_pattern = frame.scene_path;
+  sequence.out_pattern = frame.out;
+  std::tie(sequence.first_frame, sequence.last_frame) = frames;
+  sequence.shade = with_stats(frame.shade, last_frame_stats, stats);
+  sequence.save = frame.save;
+  sequence.limits = frame.limits;
+  // Under mpirun the ranks share the terminal: no progress bar.
+  if (!mpi.active()) sequence.progress = phongcl::tool::stderr_progress_bar();
+  // Per frame, what a single render prints and writes besides the image.
+  sequence.frame_written = [&](int number, const phongcl::Image& image,
+                               const phongcl::ShadeStats& frame_stats) {
+    if (frame.written) frame.written(image, phongcl::frame_path(frame.out, number));
+    if (stats) {
+      std::fprintf(stderr, "frame %d: ", number);
+      print_stats(frame_stats, -1, -1);
+    }
+  };
+  if (mpi.active()) return phongcl::tool::render_frames_over_ranks(mpi, devices, sequence);
+  phongcl::render_sequence(devices, sequence);
+  report_written("%d frames: %s", sequence.last_frame - sequence.first_frame + 1,
+                 frame.out.c_str());
+  return 0;
+}
+
+// An EXR is read, shaded and written band by band: neither the G-buffer nor the image is
+// ever whole in memory.
+int render_banded_exr(phongcl::DeviceGroup& devices, const phongcl::tool::FrameJob& frame,
+                      bool stats) {
+  const Clock::time_point load_start = Clock::now();
+  const phongcl::Scene scene = phongcl::load_scene(frame.scene_path, frame.limits);
+  phongcl::ShadeStats shade_stats;
+  phongcl::shade_file_to_exr(devices, frame.gbuffer_path, scene,
+                             with_stats(frame.shade, shade_stats, stats), frame.out, frame.save,
+                             frame.limits);
+  report_written("%s", frame.out.c_str());
+  if (stats) print_stats(shade_stats, -1, seconds_since(load_start), true);
+  return 0;
+}
+
+// A PNG or JPEG, or an EXR with the light-count heat map (which needs the whole frame's
+// tiles): the G-buffer and the image whole in memory.
+int render_whole(phongcl::DeviceGroup& devices, const phongcl::tool::FrameJob& frame, bool stats) {
+  const Clock::time_point load_start = Clock::now();
+  const phongcl::Scene scene = phongcl::load_scene(frame.scene_path, frame.limits);
+  const phongcl::GBuffer gbuffer = phongcl::load_gbuffer(frame.gbuffer_path, scene, frame.limits);
+  const double seconds_load = seconds_since(load_start);
+  phongcl::ShadeStats shade_stats;
+  const phongcl::Image image =
+      devices.shade(gbuffer, scene, with_stats(frame.shade, shade_stats, stats));
+  const Clock::time_point save_start = Clock::now();
+  phongcl::tool::write_frame(frame, image);
+  if (stats) print_stats(shade_stats, seconds_load, seconds_since(save_start));
+  return 0;
+}
+
+int run_render(const RenderOptions& render, const DeviceOption& device,
+               const phongcl::tool::MpiJob& mpi) {
+  phongcl::tool::FrameJob frame = render.frame;
+  frame.shade = shade_options(render);
+  if (frame.shade.light_count_aov) frame.written = save_light_count_heat_map;
+  check_render_options(render, mpi);
+  std::optional<std::pair<int, int>> frames;
+  if (!render.frames.empty()) frames = phongcl::parse_frame_range(render.frames);
+  prepare_render_outputs(frame, frames);
+  phongcl::DeviceGroup devices = open_device_group(device, render.device_list);
+  if (mpi.active() && render.split_frame) {
+    return phongcl::tool::render_split_frame_over_ranks(mpi, devices, frame);
+  }
+  if (frames) return render_frames(mpi, devices, frame, *frames, render.stats);
+  if (has_extension(frame.out, ".exr") && !frame.shade.light_count_aov) {
+    return render_banded_exr(devices, frame, render.stats);
+  }
+  return render_whole(devices, frame, render.stats);
+}
+
+struct BenchOptions {
+  std::string gbuffer, scene, synthetic, plot;
+  int light_count = 64, repeat = 0;
+  double budget = 5;
+  std::vector<double> tolerances;
+  unsigned seed = 1;
+  float shininess = 24.5f, light_range = 0, floor_size = 20;
+  std::string light_type = "point";
+  std::vector<float> attenuation;
+  bool colour_passes = false;
+  std::string mode = "precise";
+  const CLI::Option* mode_option = nullptr;  // given: that mode's row alone
+  bool json = false;
+  phongcl::Limits limits;
+};
+
+void add_bench_options(CLI::App* bench, BenchOptions& options) {
+  bench->add_option("--gbuffer", options.gbuffer, "G-buffer EXR");
+  bench->add_option("--scene", options.scene, "scene JSON");
+  bench->add_option("--synthetic", options.synthetic, "WIDTHxHEIGHT of spheres on a ground plane");
+  bench->add_option("--lights", options.light_count, "lights of the synthetic scene")
+      ->check(CLI::Range(0, 1 << 20));
+  bench->add_option("--seed", options.seed, "seed of the synthetic scene");
+  bench->add_option("--shininess", options.shininess, "shininess of the synthetic scene")
+      ->check(CLI::NonNegativeNumber);
+  bench
+      ->add_option("--light-range", options.light_range,
+                   "give the synthetic lights ranges between a third of this and this")
+      ->check(CLI::NonNegativeNumber);
+  bench->add_option("--floor", options.floor_size, "side of the synthetic scene's floor")
+      ->check(CLI::PositiveNumber);
+  bench->add_option("--light-type", options.light_type, "type of the synthetic lights")
+      ->check(CLI::IsMember({"point", "directional", "spot"}))
+      ->capture_default_str();
+  bench
+      ->add_option("--attenuation", options.attenuation,
+                   "C L Q: attenuation of the synthetic lights")
+      ->expected(3);
+  bench->add_flag("--colour-passes", options.colour_passes,
+                  "give the synthetic G-buffer DiffCol and GlossCol passes the material names");
+  bench
+      ->add_option("--tolerance", options.tolerances,
+                   "as for render: skip provably negligible work; without --mode, a list "
+                   "(1e-4,1e-3) adds precise and fast rows for each")
+      ->delimiter(',')
+      ->check(CLI::Range(0.0, 1.0));
+  options.mode_option =
+      bench->add_option("--mode", options.mode, "only this mode (default: every mode)");
+  bench
+      ->add_option("--repeat", options.repeat,
+                   "rounds (default: until 101 or the --budget is spent)")
+      ->check(CLI::Range(1, 100000));
+  bench
+      ->add_option("--budget", options.budget,
+                   "seconds of timed rounds (at least 7) without --repeat")
+      ->check(CLI::NonNegativeNumber);
+  bench->add_flag("--json", options.json, "print one JSON object");
+  bench->add_option("--plot", options.plot,
+                    "also draw time against error into this PNG (python3 with matplotlib)");
+  add_limit_options(bench, options.limits);
+}
+
+// --synthetic WxH made here, or --gbuffer and --scene read.
+BenchInput bench_input(const BenchOptions& bench) {
+  if (!bench.synthetic.empty()) {
+    if (!bench.gbuffer.empty() || !bench.scene.empty()) {
+      throw phongcl::Error("bench: give either --synthetic or --gbuffer and --scene");
+    }
+    phongcl::SyntheticOptions options;
+    std::tie(options.width, options.height) = parse_size(bench.synthetic);
+    options.light_count = bench.light_count;
+    options.seed = bench.seed;
+    options.shininess = bench.shininess;
+    options.light_range = bench.light_range;
+    options.floor_size = bench.floor_size;
+    options.light_type = phongcl::parse_light_type(bench.light_type);
+    if (!bench.attenuation.empty()) {
+      options.attenuation = {bench.attenuation[0], bench.attenuation[1], bench.attenuation[2]};
+    }
+    options.colour_passes = bench.colour_passes;
+    phongcl::SceneAndGBuffer made = phongcl::make_synthetic(options);
+    return {std::move(made.gbuffer), std::move(made.scene), "synthetic " + bench.synthetic};
+  }
+  if (bench.gbuffer.empty() || bench.scene.empty()) {
+    throw phongcl::Error("bench: give --gbuffer and --scene, or --synthetic WxH");
+  }
+  BenchInput input;
+  input.scene = phongcl::load_scene(bench.scene, bench.limits);
+  input.gbuffer = phongcl::load_gbuffer(bench.gbuffer, input.scene, bench.limits);
+  input.name = bench.gbuffer;
+  return input;
+}
+
+int run_bench(const BenchOptions& bench, const DeviceOption& device) {
+  const phongcl::Mode mode = phongcl::parse_mode(bench.mode);
+  const bool one_mode = bench.mode_option->count() > 0;
+  const BenchInput input = bench_input(bench);
+  if (one_mode && bench.tolerances.size() > 1) {
+    throw phongcl::Error("bench: with --mode, give one --tolerance");
+  }
+  if (!bench.plot.empty()) check_plot_output(bench.plot, {bench.gbuffer, bench.scene});
+  phongcl::Context context = open_context(device);
+  std::vector<BenchRow> rows =
+      bench_rows(context.device(), input,
+                 one_mode ? std::optional<phongcl::Mode>(mode) : std::nullopt, bench.tolerances);
+  BenchPlan plan;
+  plan.repeat = bench.repeat;
+  plan.budget = bench.budget;
+  const int rounds = measure_rows(context, input, rows, plan);
+  const nlohmann::json table = bench_json(input, context, rows, rounds);
+  if (bench.json) {
+    std::cout << (one_mode ? bench_one_mode_json(input, context, rows[0], rounds) : table).dump(2)
+              << "\n";
+  } else {
+    print_bench_table(input, context, rows, rounds);
+  }
+  if (!bench.plot.empty()) {
+    draw_plot(table, bench.plot);
+    if (!bench.json) report_written("%s", bench.plot.c_str());
+  }
+  return 0;
+}
+
+int run_info() {
   for (const phongcl::DeviceInfo& device : phongcl::list_devices()) {
     std::printf(
         "device %d (%s): %s\n  platform: %s\n  version: %s\n  type: %s, %u compute units, %s\n",
@@ -746,13 +1084,23 @@ void print_info() {
     std::printf("  kernel: ISA class %s; %s (%s)\n", phongcl::to_string(settings.isa).c_str(),
                 describe(settings).c_str(), settings.source.c_str());
   }
+  return 0;
+}
+
+struct TuneOptions {
+  int rounds = 7;
+};
+
+void add_tune_options(CLI::App* tune, TuneOptions& options) {
+  tune->add_option("--rounds", options.rounds, "interleaved rounds of every candidate")
+      ->check(CLI::Range(1, 100));
 }
 
 // Measures the kernel settings' candidates on the device and stores the choice
 // (docs/tuning.md); progress on stderr, the candidates' table on stdout.
-void run_tune(const std::optional<std::string>& device, int rounds) {
+int run_tune(const TuneOptions& tune, const DeviceOption& device) {
   phongcl::TuneOptions options;
-  options.rounds = rounds;
+  options.rounds = tune.rounds;
   options.progress = [](const std::string& what) {
     std::fprintf(stderr, "tune: %s\n", what.c_str());
   };
@@ -766,149 +1114,63 @@ void run_tune(const std::optional<std::string>& device, int rounds) {
   }
   std::printf("chosen: %s, ISA class %s; stored in %s\n", describe(result.chosen).c_str(),
               phongcl::to_string(result.chosen.isa).c_str(), phongcl::tuning_file().c_str());
+  return 0;
 }
 
-}  // namespace
+struct StressOptions {
+  bool json = false;
+};
 
-int main(int argc, char** argv) {
-  end_on_signals_without_temporaries();  // before any thread starts
-  // Under mpirun every rank runs this; an error every rank meets alike is printed by
-  // rank 0 alone.
-  phongcl::tool::MpiJob mpi(argc, argv);
-  CLI::App app{"phongcl: Phong deferred shading of G-buffers with OpenCL"};
+void add_stress_options(CLI::App* stress, StressOptions& options) {
+  stress->add_flag("--json", options.json, "print one JSON array");
+}
+
+// Exit 3 where a bound fails.
+int run_stress(const StressOptions& stress, const DeviceOption& device) {
+  phongcl::Context context = open_context(device);
+  return print_stress(context, stress.json) ? 0 : 3;
+}
+
+// Every command's options, as the command line sets them.
+struct ToolOptions {
+  DeviceOption device;  // --device, before the command or after it
+  DemoOptions demo;
+  RenderOptions render;
+  BenchOptions bench;
+  TuneOptions tune;
+  StressOptions stress;
+};
+
+void add_commands(CLI::App& app, ToolOptions& options) {
   app.require_subcommand(0, 1);
   app.set_version_flag("--version", std::string("phongcl ") + PHONGCL_VERSION);
   app.option_defaults()->always_capture_default();  // help shows every default
-  std::optional<std::string> device;
-  const char* const device_help =
-      "OpenCL device: its index or PLATFORM:N such as pocl:0 or intel:0 (see 'phongcl info'); "
-      "default: PHONGCL_DEVICE, else PoCL's first CPU device, else the first CPU device";
-  app.add_option("--device", device, device_help);
-  std::string mode_name = "precise";
-  float exposure = 0;
-
-  CLI::App* demo = app.add_subcommand("demo", "render the embedded textbook scene (no inputs)");
-  std::string demo_out = "demo.png";
-  demo->add_option("--out", demo_out, "output image (.png, .jpg or .exr)");
-  demo->add_option("--mode", mode_name, "reference, precise or fast");
-  demo->add_option("--exposure", exposure, "exposure in stops for 8-bit outputs");
-  std::string demo_gbuffer_out, demo_scene_out;
-  demo->add_option("--gbuffer-out", demo_gbuffer_out, "also write the demo's G-buffer (EXR)");
-  demo->add_option("--scene-out", demo_scene_out, "also write the demo's scene (JSON)");
-  std::string demo_light_type;
-  demo->add_option("--light-type", demo_light_type,
-                   "instead, the light-type figure: directional, spot or point")
-      ->check(CLI::IsMember({"directional", "spot", "point"}));
-
-  CLI::App* render = app.add_subcommand("render", "shade a G-buffer with a scene");
-  std::string gbuffer_path, scene_path, render_out;
-  render->add_option("--gbuffer", gbuffer_path, "G-buffer EXR")->required();
-  render->add_option("--scene", scene_path, "scene JSON")->required();
-  render->add_option("--out", render_out, "output image (.exr, .png or .jpg)")->required();
-  render->add_option("--mode", mode_name, "reference, precise or fast");
-  std::string aov_kind;
-  CLI::Option* aov_option =
-      render
-          ->add_option("--aov", aov_kind,
-                       "extra channels: '--aov' ambient, diffuse and specular (EXR); "
-                       "'--aov lightcount' lights per culling tile (EXR channel and a "
-                       "<out>.lightcount.png heat map); '--aov all' both")
-          ->expected(0, 1)
-          ->check(CLI::IsMember({"", "parts", "lightcount", "all"}));
-  bool stats = false;
-  render->add_flag("--stats", stats, "print pixel-light pairs evaluated and each stage's time");
-  double tolerance = 0;
-  render
-      ->add_option("--tolerance", tolerance,
-                   "skip work that provably changes no pixel by more than this relative "
-                   "amount (default 0: exact)")
-      ->check(CLI::Range(0.0, 1.0));
-  render->add_option("--exposure", exposure, "exposure in stops for 8-bit outputs");
-  std::string compression = "zip";
-  render->add_option("--compression", compression, "compression of EXR outputs")
-      ->check(CLI::IsMember({"zip", "piz", "dwaa", "none"}))
-      ->capture_default_str();
-  std::string frames, device_list;
-  render->add_option("--frames", frames,
-                     "FIRST-LAST: paths are patterns with %04d for the frame number");
-  bool split_frame = false;
-  render->add_flag("--split-frame", split_frame,
-                   "under mpirun: cut the frame into bands of rows over the ranks, gathered and "
-                   "written by rank 0");
-  render->add_option("--devices", device_list,
-                     "split each frame across devices: 'all' (of the platform) or 0,1,...");
-
-  CLI::App* bench = app.add_subcommand(
-      "bench", "time against error: every mode (or one) on one input, warm, in one table");
-  std::string synthetic, plot_path;
-  int light_count = 64, repeat = 0;
-  double budget = 5;
-  std::vector<double> bench_tolerances;
-  unsigned seed = 1;
-  float shininess = 24.5f;
-  bool json = false;
-  bench->add_option("--gbuffer", gbuffer_path, "G-buffer EXR");
-  bench->add_option("--scene", scene_path, "scene JSON");
-  bench->add_option("--synthetic", synthetic, "WIDTHxHEIGHT of spheres on a ground plane");
-  bench->add_option("--lights", light_count, "lights of the synthetic scene")
-      ->check(CLI::Range(0, 1 << 20));
-  bench->add_option("--seed", seed, "seed of the synthetic scene");
-  bench->add_option("--shininess", shininess, "shininess of the synthetic scene")
-      ->check(CLI::NonNegativeNumber);
-  float light_range = 0, floor_size = 20;
-  bench
-      ->add_option("--light-range", light_range,
-                   "give the synthetic lights ranges between a third of this and this")
-      ->check(CLI::NonNegativeNumber);
-  bench->add_option("--floor", floor_size, "side of the synthetic scene's floor")
-      ->check(CLI::PositiveNumber);
-  std::string light_type = "point";
-  bench->add_option("--light-type", light_type, "type of the synthetic lights")
-      ->check(CLI::IsMember({"point", "directional", "spot"}))
-      ->capture_default_str();
-  std::vector<float> attenuation;
-  bench->add_option("--attenuation", attenuation, "C L Q: attenuation of the synthetic lights")
-      ->expected(3);
-  bool colour_passes = false;
-  bench->add_flag("--colour-passes", colour_passes,
-                  "give the synthetic G-buffer DiffCol and GlossCol passes the material names");
-  bench
-      ->add_option("--tolerance", bench_tolerances,
-                   "as for render: skip provably negligible work; without --mode, a list "
-                   "(1e-4,1e-3) adds precise and fast rows for each")
-      ->delimiter(',')
-      ->check(CLI::Range(0.0, 1.0));
-  CLI::Option* bench_mode =
-      bench->add_option("--mode", mode_name, "only this mode (default: every mode)");
-  bench->add_option("--repeat", repeat, "rounds (default: until 101 or the --budget is spent)")
-      ->check(CLI::Range(1, 100000));
-  bench->add_option("--budget", budget, "seconds of timed rounds (at least 7) without --repeat")
-      ->check(CLI::NonNegativeNumber);
-  bench->add_flag("--json", json, "print one JSON object");
-  bench->add_option("--plot", plot_path,
-                    "also draw time against error into this PNG (python3 with matplotlib)");
-
-  phongcl::Limits limits;
-  add_limit_options(render, limits);
-  add_limit_options(bench, limits);
-
-  CLI::App* info = app.add_subcommand("info", "list OpenCL platforms and devices");
-
-  CLI::App* tune = app.add_subcommand(
-      "tune", "measure the kernel settings on a device and keep the fastest (docs/tuning.md)");
-  int tune_rounds = 7;
-  tune->add_option("--rounds", tune_rounds, "interleaved rounds of every candidate")
-      ->check(CLI::Range(1, 100));
-
-  CLI::App* stress = app.add_subcommand(
-      "stress", "error table of every mode on adversarial inputs (exit 3 if a bound fails)");
-  stress->add_flag("--json", json, "print one JSON array");
-
-  // --device may come before the subcommand or after it.
-  for (CLI::App* command : {demo, render, bench, stress, tune}) {
-    command->add_option("--device", device, device_help);
+  app.add_option("--device", options.device, device_help);
+  add_demo_options(app.add_subcommand("demo", "render the embedded textbook scene (no inputs)"),
+                   options.demo);
+  add_render_options(app.add_subcommand("render", "shade a G-buffer with a scene"), options.render);
+  add_bench_options(
+      app.add_subcommand(
+          "bench", "time against error: every mode (or one) on one input, warm, in one table"),
+      options.bench);
+  app.add_subcommand("info", "list OpenCL platforms and devices");
+  add_tune_options(
+      app.add_subcommand(
+          "tune", "measure the kernel settings on a device and keep the fastest (docs/tuning.md)"),
+      options.tune);
+  add_stress_options(
+      app.add_subcommand(
+          "stress", "error table of every mode on adversarial inputs (exit 3 if a bound fails)"),
+      options.stress);
+  for (const char* name : {"demo", "render", "bench", "stress", "tune"}) {
+    app.get_subcommand(name)->add_option("--device", options.device, device_help);
   }
+}
 
+// Parses the command line; where that is all there is to do (help, the version, a command
+// line in error, or a bare 'phongcl', which shows what it can do), the exit status.
+std::optional<int> parse_command_line(CLI::App& app, int argc, char** argv,
+                                      const phongcl::tool::MpiJob& mpi) {
   // The first word must name a command: say which exist (CLI11 would only say that the
   // word was not expected).
   const std::vector<CLI::App*> commands = app.get_subcommands({});
@@ -939,203 +1201,43 @@ int main(int argc, char** argv) {
                           .what());
     return 1;
   }
-  if (app.get_subcommands().empty()) {  // bare 'phongcl': what it can do
+  if (app.get_subcommands().empty()) {
     std::cout << app.help();
     return 0;
   }
+  return std::nullopt;
+}
 
+// Runs the parsed command; an error ends it in its one line and exit status 1.
+int run_command(const std::string& command, const ToolOptions& options,
+                const phongcl::tool::MpiJob& mpi) {
   try {
-    if (info->parsed()) {
-      print_info();
-      return 0;
-    }
-    if (tune->parsed()) {
-      run_tune(device, tune_rounds);
-      return 0;
-    }
-    if (stress->parsed()) {
-      phongcl::Context context = open_context(device);
-      return print_stress(context, json) ? 0 : 3;
-    }
-    const phongcl::Mode mode = phongcl::parse_mode(mode_name);
-    phongcl::SaveOptions save_options;
-    save_options.exposure = exposure;
-    save_options.compression = compression;
-
-    if (demo->parsed()) {
-      const phongcl::SceneAndGBuffer input =
-          demo_light_type.empty()
-              ? phongcl::make_demo()
-              : phongcl::make_light_demo(phongcl::parse_light_type(demo_light_type));
-      std::vector<std::string> outputs = {demo_out};
-      for (const std::string* out : {&demo_gbuffer_out, &demo_scene_out}) {
-        if (!out->empty()) outputs.push_back(*out);
-      }
-      prepare_outputs(outputs, {});
-      phongcl::Context context = open_context(device);
-      phongcl::save_image(context.shade(input.gbuffer, input.scene, mode), demo_out, save_options);
-      report_written("%s", demo_out.c_str());
-      if (!demo_gbuffer_out.empty()) phongcl::save_gbuffer(input.gbuffer, demo_gbuffer_out);
-      if (!demo_scene_out.empty()) phongcl::save_scene(input.scene, demo_scene_out);
-      return 0;
-    }
-    if (render->parsed()) {
-      phongcl::ShadeOptions options;
-      options.mode = mode;
-      options.aov = aov_option->count() > 0 && aov_kind != "lightcount";
-      options.light_count_aov =
-          aov_option->count() > 0 && (aov_kind == "lightcount" || aov_kind == "all");
-      options.tolerance = tolerance;
-      phongcl::ShadeStats shade_stats;
-      options = with_stats(options, shade_stats, stats);
-      if (aov_option->count() > 0 && !has_extension(render_out, ".exr")) {
-        throw phongcl::Error(render_out +
-                             ": --aov adds EXR channels, which a PNG or JPEG cannot hold; use "
-                             "an .exr output");
-      }
-      if (mpi.active() && frames.empty() && !split_frame) {
-        throw phongcl::Error("render under mpirun needs --frames FIRST-LAST or --split-frame");
-      }
-      if (split_frame && !frames.empty()) {
-        throw phongcl::Error("render: give --frames or --split-frame, not both");
-      }
-      // Every output and input of every frame, checked once before anything is written.
-      std::optional<std::pair<int, int>> frame_range;
-      if (!frames.empty()) frame_range = phongcl::parse_frame_range(frames);
-      std::vector<std::string> outputs = frame_paths(render_out, frame_range);
-      if (options.light_count_aov) {
-        for (std::size_t i = 0, n = outputs.size(); i < n; ++i) {
-          outputs.push_back(light_count_heat_map_path(outputs[i]));
-        }
-      }
-      std::vector<std::string> inputs = frame_paths(gbuffer_path, frame_range);
-      for (std::string& scene : frame_paths(scene_path, frame_range))
-        inputs.push_back(std::move(scene));
-      prepare_outputs(outputs, inputs);
-      phongcl::DeviceGroup devices = open_device_group(device, device_list);
-      if (mpi.active() && split_frame) {
-        phongcl::tool::FrameJob frame{gbuffer_path, scene_path,   render_out,
-                                      options,      save_options, limits};
-        if (options.light_count_aov) frame.written = save_light_count_heat_map;
-        return phongcl::tool::render_split_frame_over_ranks(mpi, devices, frame);
-      }
-      if (!frames.empty()) {
-        phongcl::SequenceOptions sequence;
-        sequence.gbuffer_pattern = gbuffer_path;
-        sequence.scene_pattern = scene_path;
-        sequence.out_pattern = render_out;
-        std::tie(sequence.first_frame, sequence.last_frame) = *frame_range;
-        sequence.shade = options;
-        sequence.save = save_options;
-        sequence.limits = limits;
-        sequence.progress = phongcl::tool::stderr_progress_bar();
-        // Per frame, what a single render prints and writes besides the image.
-        sequence.frame_written = [&](int frame, const phongcl::Image& image,
-                                     const phongcl::ShadeStats& frame_stats) {
-          const std::string out = phongcl::frame_path(render_out, frame);
-          if (options.light_count_aov) save_light_count_heat_map(image, out);
-          if (stats) {
-            std::fprintf(stderr, "frame %d: ", frame);
-            print_stats(frame_stats, -1, -1);
-          }
-        };
-        if (mpi.active()) {
-          sequence.progress = nullptr;  // ranks share the terminal
-          return phongcl::tool::render_frames_over_ranks(mpi, devices, sequence);
-        }
-        phongcl::render_sequence(devices, sequence);
-        report_written("%d frames: %s", sequence.last_frame - sequence.first_frame + 1,
-                       render_out.c_str());
-        return 0;
-      }
-      const Clock::time_point load_start = Clock::now();
-      const phongcl::Scene scene = phongcl::load_scene(scene_path, limits);
-      // An EXR is read, shaded and written band by band (neither the G-buffer nor the
-      // image ever whole in memory), but for the light-count heat map, which needs the
-      // whole frame's tiles.
-      if (has_extension(render_out, ".exr") && !options.light_count_aov) {
-        phongcl::shade_file_to_exr(devices, gbuffer_path, scene, options, render_out, save_options,
-                                   limits);
-        report_written("%s", render_out.c_str());
-        if (stats) print_stats(shade_stats, -1, seconds_since(load_start), true);
-        return 0;
-      }
-      const phongcl::GBuffer gbuffer =
-          phongcl::load_gbuffer(gbuffer_path, limits, phongcl::colour_passes_used(scene));
-      const double seconds_load = seconds_since(load_start);
-      const phongcl::Image image = devices.shade(gbuffer, scene, options);
-      const Clock::time_point save_start = Clock::now();
-      phongcl::save_image(image, render_out, save_options);
-      report_written("%s", render_out.c_str());
-      if (options.light_count_aov) save_light_count_heat_map(image, render_out);
-      if (stats) print_stats(shade_stats, seconds_load, seconds_since(save_start));
-      return 0;
-    }
-    if (bench->parsed()) {
-      BenchInput input;
-      if (!synthetic.empty()) {
-        if (!gbuffer_path.empty() || !scene_path.empty()) {
-          throw phongcl::Error("bench: give either --synthetic or --gbuffer and --scene");
-        }
-        phongcl::SyntheticOptions options;
-        std::tie(options.width, options.height) = parse_size(synthetic);
-        options.light_count = light_count;
-        options.seed = seed;
-        options.shininess = shininess;
-        options.light_range = light_range;
-        options.floor_size = floor_size;
-        options.light_type = phongcl::parse_light_type(light_type);
-        if (!attenuation.empty())
-          options.attenuation = {attenuation[0], attenuation[1], attenuation[2]};
-        options.colour_passes = colour_passes;
-        phongcl::SceneAndGBuffer made = phongcl::make_synthetic(options);
-        input = {std::move(made.gbuffer), std::move(made.scene), "synthetic " + synthetic};
-      } else {
-        if (gbuffer_path.empty() || scene_path.empty()) {
-          throw phongcl::Error("bench: give --gbuffer and --scene, or --synthetic WxH");
-        }
-        input.scene = phongcl::load_scene(scene_path, limits);
-        input.gbuffer =
-            phongcl::load_gbuffer(gbuffer_path, limits, phongcl::colour_passes_used(input.scene));
-        input.name = gbuffer_path;
-      }
-      if (bench_mode->count() > 0 && bench_tolerances.size() > 1) {
-        throw phongcl::Error("bench: with --mode, give one --tolerance");
-      }
-      if (!plot_path.empty()) check_plot_output(plot_path, {gbuffer_path, scene_path});
-      phongcl::Context context = open_context(device);
-      std::vector<BenchRow> rows =
-          bench_rows(context.device(), input,
-                     bench_mode->count() > 0 ? std::optional<phongcl::Mode>(mode) : std::nullopt,
-                     bench_tolerances);
-      BenchPlan plan;
-      plan.repeat = repeat;
-      plan.budget = budget;
-      const int rounds = measure_rows(context, input, rows, plan);
-      const nlohmann::json table = bench_json(input, context, rows, rounds);
-      if (json) {
-        std::cout << (bench_mode->count() > 0 ? bench_one_mode_json(input, context, rows[0], rounds)
-                                              : table)
-                         .dump(2)
-                  << "\n";
-      } else {
-        print_bench_table(input, context, rows, rounds);
-      }
-      if (!plot_path.empty()) {
-        draw_plot(table, plot_path);
-        if (!json) report_written("%s", plot_path.c_str());
-      }
-      return 0;
-    }
+    if (command == "demo") return run_demo(options.demo, options.device);
+    if (command == "render") return run_render(options.render, options.device, mpi);
+    if (command == "bench") return run_bench(options.bench, options.device);
+    if (command == "info") return run_info();
+    if (command == "tune") return run_tune(options.tune, options.device);
+    if (command == "stress") return run_stress(options.stress, options.device);
   } catch (const phongcl::Error& error) {
     report_error(mpi, error.what(), MetBy::every_rank);
-    return 1;
   } catch (const std::bad_alloc&) {
     report_error(mpi, "out of memory");
-    return 1;
   } catch (const std::exception& error) {
     report_error(mpi, std::string("unexpected error: ") + error.what());
-    return 1;
   }
   return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  end_on_signals_without_temporaries();  // before any thread starts
+  // Under mpirun every rank runs this; an error every rank meets alike is printed by
+  // rank 0 alone.
+  phongcl::tool::MpiJob mpi(argc, argv);
+  CLI::App app{"phongcl: Phong deferred shading of G-buffers with OpenCL"};
+  ToolOptions options;
+  add_commands(app, options);
+  if (const std::optional<int> status = parse_command_line(app, argc, argv, mpi)) return *status;
+  return run_command(app.get_subcommands().front()->get_name(), options, mpi);
 }
