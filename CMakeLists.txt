@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(phongcl VERSION 0.1.0 LANGUAGES CXX)
+project(phongcl VERSION 0.2.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -77,6 +77,7 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -DOUTPUT=${PHONGCL_EMBEDDED} "-DINPUTS=${PHONGCL_KERNELS}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
   DEPENDS ${PHONGCL_KERNELS} ${CMAKE_CURRENT_SOURCE_DIR}/kernels/layout.h
+          ${CMAKE_CURRENT_SOURCE_DIR}/kernels/accuracy.h
           ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
   COMMENT "Embedding OpenCL kernels")
 
@@ -127,6 +128,9 @@ target_link_libraries(phongcl_objects PRIVATE ${PHONGCL_DEPENDENCIES})
 
 add_library(phongcl SHARED $<TARGET_OBJECTS:phongcl_objects>)
 add_library(phongcl::phongcl ALIAS phongcl)
+# Before 1.0 every minor version may break the ABI (docs/api.md, Changes): libphongcl.so.0.2.
+set_target_properties(phongcl PROPERTIES VERSION ${PROJECT_VERSION}
+                                         SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 # Nothing outside namespace phongcl leaves libphongcl.so (cmake/phongcl.map): the std::
 # templates the library instantiates are visible by libstdc++'s own declarations.
 set(PHONGCL_VERSION_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/cmake/phongcl.map)

@@ -27,6 +27,7 @@
 // has its own list of the lights that can reach it (host/shading/culling.cpp).
 
 #include "layout.h"
+#include "accuracy.h"
 
 // Every option has a default, so the file also builds on its own (e.g. clang -x cl -I kernels).
 #ifndef WIDTH
@@ -304,15 +305,14 @@ HELPER realv fast_exp2(realv y) {
 
 // A lobe value below LOBE_FLOOR * min_c(ka_c / ks_c) is not evaluated: every skipped
 // term ks I_m lobe is then below LOBE_FLOOR * ka I_m, so all of them together stay below
-// LOBE_FLOOR times the ambient part ka sum(I_m), a lower bound of the pixel. For
-// precise that is one float rounding (2^-24); fast spends 1e-4 of its 1e-3 on it.
-// The reference evaluates every lobe.
+// LOBE_FLOOR times the ambient part ka sum(I_m), a lower bound of the pixel (the shares:
+// accuracy.h). The reference evaluates every lobe.
 #if defined(REAL_DOUBLE)
 #define LOBE_FLOOR 0
 #elif defined(FAST)
-#define LOBE_FLOOR 1e-4f
+#define LOBE_FLOOR PHONGCL_FAST_LOBE_FLOOR
 #else
-#define LOBE_FLOOR 0x1p-24f
+#define LOBE_FLOOR PHONGCL_PRECISE_LOBE_FLOOR
 #endif
 
 // Precise mode recomputes s = 1 - cos(theta_r) exactly enough where the float lobe could
@@ -439,11 +439,11 @@ HELPER realv lobe_s_exact(vec3v p, vec3v light_origin, vec3v raw_normal, real li
 
 #ifdef SPOT_LIGHTS
 // The share of a pixel's error that the cone's float rounding may take before t is
-// recomputed exactly: a tenth of each mode's bound.
+// recomputed exactly (accuracy.h).
 #ifdef FAST
-#define CONE_BUDGET 1e-4f
+#define CONE_BUDGET PHONGCL_FAST_CONE_BUDGET
 #else
-#define CONE_BUDGET 1e-6f
+#define CONE_BUDGET PHONGCL_PRECISE_CONE_BUDGET
 #endif
 
 // A spot light's cone factor (docs/model.md): t = clamp((cd - cos outer) * scale, 0, 1),
@@ -876,11 +876,11 @@ __kernel void shade(__global const float* restrict position_x,
 #ifdef LOBE_RESCUE
           // The float lobe's error is about alpha 3e-8 sqrt(s) / (1 - s) of itself; where
           // that times its share of the pixel (bounded by ks lobe I_m / (ka sum I)) could
-          // pass 1e-6, s is recomputed in double. Compared squared: no square root of s
+          // pass PHONGCL_PRECISE_LOBE_BUDGET, s is recomputed in double. Compared squared: no square root of s
           // in the light loop (both sides are >= 0).
           const real light_peak = fmax(light[3], fmax(light[4], light[5]));
           realv error_scale = shininess * (realv)3e-8f * lobe * light_peak * specular_over_ambient;
-          realv error_budget = (realv)1e-6f * ((realv)1 - s);
+          realv error_budget = (realv)PHONGCL_PRECISE_LOBE_BUDGET * ((realv)1 - s);
           maskv needs_double =
               in_lobe & (error_scale * error_scale * s > error_budget * error_budget);
           if (any_lane(needs_double)) {

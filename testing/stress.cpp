@@ -199,18 +199,6 @@ StressCase spot_case(float inner, float outer, bool on_edge, bool diffuse_only) 
 
 }  // namespace
 
-double mode_error_bound(Mode mode) {
-  switch (mode) {
-    case Mode::reference:
-      return 0;
-    case Mode::precise:
-      return 1e-5;
-    case Mode::fast:
-      return 1e-3;
-  }
-  return 0;
-}
-
 bool StressResult::passed() const {
   return error.non_finite == 0 && (!bounded || error.max_relative <= mode_error_bound(mode));
 }

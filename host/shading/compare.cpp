@@ -5,7 +5,27 @@
 #include <phongcl/error.hpp>
 #include <vector>
 
+#include "accuracy.h"
+
 namespace phongcl {
+
+double mode_error_bound(Mode mode) {
+  switch (mode) {
+    case Mode::reference:
+      return 0;
+    case Mode::precise:
+      return PHONGCL_PRECISE_BOUND;
+    case Mode::fast:
+      return PHONGCL_FAST_BOUND;
+  }
+  return 0;
+}
+
+// The kernel's shares of each bound (accuracy.h) leave room for the rest of its error.
+static_assert(PHONGCL_PRECISE_LOBE_FLOOR + PHONGCL_PRECISE_CONE_BUDGET +
+                  PHONGCL_PRECISE_LOBE_BUDGET <
+              PHONGCL_PRECISE_BOUND / 2);
+static_assert(PHONGCL_FAST_LOBE_FLOOR + PHONGCL_FAST_CONE_BUDGET < PHONGCL_FAST_BOUND / 2);
 
 double float_ulp(double x) {
   const float magnitude = std::fabs(static_cast<float>(x));
@@ -37,7 +57,7 @@ ErrorStats compare_images(const Image& out, const Image& reference) {
       if (std::isfinite(ref[i])) largest = std::max(largest, std::fabs(double(ref[i])));
     }
   }
-  const double floor = 1e-6 * largest;
+  const double floor = PHONGCL_ERROR_FLOOR * largest;
 
   ErrorStats stats;
   double relative_sum = 0;

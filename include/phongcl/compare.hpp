@@ -22,6 +22,10 @@ struct ErrorStats {
 
 PHONGCL_API ErrorStats compare_images(const Image& out, const Image& reference);
 
+// Each mode's bound on ErrorStats::max_relative against mode reference (docs/model.md,
+// accuracy): 1e-5 for precise, 1e-3 for fast, 0 for reference itself.
+PHONGCL_API double mode_error_bound(Mode mode);
+
 // One unit in the last place of x as a float (the gap to the next float away from zero).
 PHONGCL_API double float_ulp(double x);
 

@@ -36,7 +36,4 @@ struct StressResult {
 // Shades every case in each mode and measures it against `reference`.
 std::vector<StressResult> run_stress(Context& context, const std::vector<Mode>& modes);
 
-// docs/model.md, accuracy: 1e-5 for precise, 1e-3 for fast, 0 for reference.
-double mode_error_bound(Mode mode);
-
 }  // namespace phongcl
