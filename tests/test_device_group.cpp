@@ -105,5 +105,25 @@ TEST(DeviceGroup, DeviceListsParse) {
   EXPECT_THROW(DeviceGroup({1000}), Error);
 }
 
+// Whole 16-row steps in proportion to the weights, the rows that fill no step to the last
+// band, every row in exactly one band, in order.
+TEST(SplitRows, WholeTileStepsInProportionTheRestLast) {
+  auto rows_of = [](const std::vector<RowBand>& bands) {
+    std::vector<int> rows;
+    int next_row = 0;
+    for (const RowBand& band : bands) {
+      EXPECT_EQ(band.first_row, next_row);
+      next_row += band.rows;
+      rows.push_back(band.rows);
+    }
+    return rows;
+  };
+  EXPECT_EQ(rows_of(split_rows(97, {1, 1})), (std::vector<int>{48, 49}));    // 6 steps + 1 row
+  EXPECT_EQ(rows_of(split_rows(160, {3, 1})), (std::vector<int>{128, 32}));  // 7.5: 8 steps
+  EXPECT_EQ(rows_of(split_rows(64, {1, 0, 1})), (std::vector<int>{32, 0, 32}));
+  EXPECT_EQ(rows_of(split_rows(10, {1, 1})), (std::vector<int>{0, 10}));  // no whole step
+  EXPECT_EQ(rows_of(split_rows(300, {1})), (std::vector<int>{300}));
+}
+
 }  // namespace
 }  // namespace phongcl::testing

@@ -114,15 +114,12 @@ bool any_rank_failed(const MpiJob& job, int failure, const std::string& message)
   return true;
 }
 
-// This rank's band {first row, rows} of a frame `height` rows tall: whole 16-row steps
-// (whole culling tiles, vectors and zip blocks of the file), the rest to the last rank.
+// This rank's band {first row, rows} of a frame `height` rows tall: an equal share of the
+// frame as split_rows cuts it (whole 16-row steps, the rest to the last rank).
 std::pair<int, int> band_of_rank(const MpiJob& job, int height) {
-  const int steps = (height + 15) / 16;
-  const int first_row = std::min(height, steps * job.rank() / job.size() * 16);
-  const int end_row = job.rank() + 1 == job.size()
-                          ? height
-                          : std::min(height, steps * (job.rank() + 1) / job.size() * 16);
-  return {first_row, end_row - first_row};
+  const RowBand band = split_rows(
+      height, std::vector<double>(std::size_t(job.size()), 1.0))[std::size_t(job.rank())];
+  return {band.first_row, band.rows};
 }
 
 // Every rank's band (`rows` rows from `first_row`) gathered channel by channel into rank

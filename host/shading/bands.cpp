@@ -19,8 +19,12 @@ std::vector<RowBand> bands_of(int height, int band_rows) {
   return bands;
 }
 
-std::vector<RowBand> bands_by_weight(int height, const std::vector<double>& weights) {
-  const int step = band_row_step();
+}  // namespace phongcl::detail
+
+namespace phongcl {
+
+std::vector<RowBand> split_rows(int height, const std::vector<double>& weights) {
+  const int step = detail::band_row_step();
   const long steps = height / step;
   const double total_weight = std::accumulate(weights.begin(), weights.end(), 0.0);
   std::vector<RowBand> bands(weights.size());
@@ -37,6 +41,10 @@ std::vector<RowBand> bands_by_weight(int height, const std::vector<double>& weig
   if (!bands.empty()) bands.back().rows += height - int(steps * step);
   return bands;
 }
+
+}  // namespace phongcl
+
+namespace phongcl::detail {
 
 void paste_band(const Image& band_image, const RowBand& band, int width, int height, Image& frame) {
   if (band.first_row == 0 || frame.channels.empty()) {

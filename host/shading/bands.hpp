@@ -7,29 +7,21 @@
 #pragma once
 
 #include <cstdint>
+#include <phongcl/device_group.hpp>
 #include <phongcl/types.hpp>
 #include <vector>
 
 namespace phongcl::detail {
 
-// Rows [first_row, first_row + rows) of a frame.
-struct RowBand {
-  int first_row = 0;
-  int rows = 0;
-};
-
-// Bands are cut in steps of this many rows: the side of a default culling tile
-// (TileLights::tile_shift), so that a band's tiles are the frame's. Rows are padded to whole
-// vectors one by one (Context's row stride), so no cut leaves a vector part empty.
+// Bands are cut in steps of this many rows (here and in split_rows, device_group.hpp): the
+// side of a default culling tile (TileLights::tile_shift), so that a band's tiles are the
+// frame's. Rows are padded to whole vectors one by one (Context's row stride), so no cut
+// leaves a vector part empty.
 int band_row_step();
 
 // `height` rows in bands of `band_rows` (a multiple of band_row_step(), but the last); one
 // band of no rows for a frame of none.
 std::vector<RowBand> bands_of(int height, int band_rows);
-
-// `height` rows in one band per weight, each holding whole steps in proportion to its
-// weight (a band may be empty); the rows that do not fill a step go to the last band.
-std::vector<RowBand> bands_by_weight(int height, const std::vector<double>& weights);
 
 // Copies `band`'s image into rows band.first_row.. of `frame` (width x height pixels),
 // which the first band pasted (first_row 0, or frame without channels) shapes.

@@ -380,7 +380,7 @@ ShadeStats Context::Impl::shade_in_bands(Context& owner, const GBuffer& gbuffer,
   // Each band's shade validates it, naming pixels by their row in the frame.
   ShadeStats stats;
   Image band_image;
-  for (const detail::RowBand& band : detail::bands_of(gbuffer.height, band_rows)) {
+  for (const RowBand& band : detail::bands_of(gbuffer.height, band_rows)) {
     const ShadeStats band_stats =
         owner.shade(gbuffer.rows(band.first_row, band.rows), scene, options, band_image);
     detail::paste_band(band_image, band, gbuffer.width, gbuffer.height, image);

@@ -121,10 +121,10 @@ ShadeStats DeviceGroup::shade(const GBuffer& gbuffer, const Scene& scene,
   // row in the frame (GBuffer::first_row): no pass over the whole frame here.
   validate_scene(scene);
 
-  std::vector<detail::RowBand> bands;
+  std::vector<RowBand> bands;
   {
     std::lock_guard<std::mutex> lock(impl_->mutex);
-    bands = detail::bands_by_weight(gbuffer.height, impl_->balancing_speeds());
+    bands = split_rows(gbuffer.height, impl_->balancing_speeds());
   }
   struct BandResult {
     Image image;

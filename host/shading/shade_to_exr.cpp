@@ -38,7 +38,7 @@ ShadeStats shade_bands_to_exr(DeviceGroup& devices, int width, int height,
                               const SaveOptions& save, int band_rows) {
   // About 16 MiB of colour per band by default.
   if (band_rows == 0) band_rows = detail::strip_rows(std::size_t(width), 3);
-  const std::vector<detail::RowBand> bands = detail::bands_of(height, band_rows);
+  const std::vector<RowBand> bands = detail::bands_of(height, band_rows);
   struct Band {
     Image image;
     ShadeStats stats;

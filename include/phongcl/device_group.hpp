@@ -18,6 +18,18 @@ PHONGCL_API std::vector<int> platform_device_indices(int device_index);
 // of indices, e.g. "0,1" (an index may repeat: two contexts on one device).
 PHONGCL_API std::vector<int> parse_device_list(const std::string& text);
 
+// Rows [first_row, first_row + rows) of a frame.
+struct RowBand {
+  int first_row = 0;
+  int rows = 0;
+};
+
+// A frame of `height` rows cut into one band per weight, in proportion to the weights, in
+// whole steps of 16 rows (a default culling tile: each band's tiles are the frame's), the
+// rows that fill no step going to the last band; a band may be empty. How a DeviceGroup
+// splits a frame by its devices' speeds, and the tool's --split-frame over MPI ranks.
+PHONGCL_API std::vector<RowBand> split_rows(int height, const std::vector<double>& weights);
+
 // Several devices shading one frame together: each frame is cut into bands of whole rows,
 // one per device, sized by the speed (pixels per second) each device showed on the
 // previous frames, shaded at the same time and put back together. Every pixel is shaded
