@@ -339,5 +339,28 @@ TEST_F(Faults, ATruncatedFileWithAHugeHeaderAllocatesLittle) {
   }
 }
 
+// A G-buffer too large for the memory left: an Error naming the file and the bytes its
+// pixels asked for (exit 3 from the probe), not std::bad_alloc or the end of the process.
+TEST_F(Faults, AGBufferLargerThanTheMemoryLeftIsAnErrorNamingIt) {
+#ifdef __SANITIZE_ADDRESS__
+  GTEST_SKIP() << "not under AddressSanitizer (its shadow memory needs the address space)";
+#endif
+  save_gbuffer(GBuffer(2048, 2048), path("big.exr"));  // 7 planes of 16 MiB
+  const std::string command = std::string(PHONGCL_FAULT_PROBE) + " load_gbuffer " +
+                              path("big.exr") + " 48 >" + path("out.txt");
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << status;
+  EXPECT_EQ(WEXITSTATUS(status), 3) << file_bytes(path("out.txt"));
+  EXPECT_EQ(file_bytes(path("out.txt"))
+                .rfind(path("big.exr") + ": out of memory reading its pixels (", 0),
+            0u)
+      << file_bytes(path("out.txt"));
+  // Without the limit the same file loads.
+  ASSERT_EQ(std::system((std::string(PHONGCL_FAULT_PROBE) + " load_gbuffer " + path("big.exr") +
+                         " >/dev/null")
+                            .c_str()),
+            0);
+}
+
 }  // namespace
 }  // namespace phongcl::testing

@@ -245,18 +245,25 @@ void read_planes(OIIO::ImageInput& input, const std::string& path, int subimage,
     const OIIO::TypeDesc format = spec.channelformat(c);
     return format.basetype == OIIO::TypeDesc::UINT32 || format.basetype == OIIO::TypeDesc::INT32;
   };
-  for (int run = begin; run < end;) {
-    int run_end = run + 1;
-    while (run_end < end && integer(run_end) == integer(run)) ++run_end;
-    const PlaneTarget* targets = planes.data() + (run - begin);
-    if (integer(run)) {
-      read_run<std::uint32_t>(input, path, spec, subimage, run, run_end, targets, first_row,
-                              row_count, OIIO::TypeDesc::UINT32);
-    } else {
-      read_run<float>(input, path, spec, subimage, run, run_end, targets, first_row, row_count,
-                      OIIO::TypeDesc::FLOAT);
+  try {
+    for (int run = begin; run < end;) {
+      int run_end = run + 1;
+      while (run_end < end && integer(run_end) == integer(run)) ++run_end;
+      const PlaneTarget* targets = planes.data() + (run - begin);
+      if (integer(run)) {
+        read_run<std::uint32_t>(input, path, spec, subimage, run, run_end, targets, first_row,
+                                row_count, OIIO::TypeDesc::UINT32);
+      } else {
+        read_run<float>(input, path, spec, subimage, run, run_end, targets, first_row, row_count,
+                        OIIO::TypeDesc::FLOAT);
+      }
+      run = run_end;
     }
-    run = run_end;
+  } catch (const std::bad_alloc&) {  // OpenImageIO's own buffers (grow reports the planes')
+    throw Error(path + ": out of memory reading its pixels (" +
+                std::to_string(std::size_t(spec.width) * std::size_t(row_count) *
+                               std::size_t(end - begin) * sizeof(float)) +
+                " bytes for its planes)");
   }
 }
 
