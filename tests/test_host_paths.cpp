@@ -159,6 +159,33 @@ SceneAndGBuffer far_into_range_scene() {
   return made;
 }
 
+// 256 equal lights above a floor, each one's direct part a 1/256 share of the ambient
+// part, which every light feeds: any one of them alone is well within a tolerance of
+// 0.01, all of them together are about a third of every pixel. The skipped lights' sum
+// must stay within the tolerance: only a couple may be skipped, not all.
+TEST(ToleranceSkips, ManySmallSkipsTogetherStayWithinTheTolerance) {
+  GBuffer floor(64, 64);
+  for (std::size_t i = 0; i < floor.pixel_count(); ++i) {
+    floor.set_pixel(i, {float(i % 64) * 0.1f, float(i / 64) * 0.1f, 0}, {0, 0, 1});
+  }
+  Scene scene;
+  scene.observer = {3, 3, 8};
+  scene.materials = {material({0.5f, 0.5f, 0.5f}, {0.5f, 0.5f, 0.5f}, {0, 0, 0}, 1)};
+  for (int m = 0; m < 256; ++m) {
+    scene.lights.push_back({{float(m % 16) * 0.4f, float(m / 16) * 0.4f, 3}, {1, 1, 1}, 0});
+  }
+  const double tolerance = 0.01;
+  ShadeOptions options;
+  options.tolerance = tolerance;
+  options.collect_stats = true;
+  Image image;
+  const ShadeStats stats = shared_context().shade(floor, scene, options, image);
+  EXPECT_LT(stats.pairs_evaluated, stats.pairs_total) << "nothing skipped";
+  EXPECT_GT(stats.pairs_evaluated, stats.pairs_total * 9 / 10) << "too much skipped";
+  const ErrorStats error = compare_images(image, reference_shade(floor, scene));
+  EXPECT_LE(error.max_relative, tolerance + relative_bound(Mode::precise));
+}
+
 TEST(ToleranceSkips, RangedLightsFarIntoTheirRangeStayWithinTheBoundAtEveryPixel) {
   const SceneAndGBuffer input = far_into_range_scene();
   const GBuffer& g = input.gbuffer;
