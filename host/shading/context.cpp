@@ -77,22 +77,37 @@ struct KernelConfig {
   std::string build_options;
 };
 
-// The colour pass a material names for ka (kind 0), kd (1) or ks (2); empty: none.
-const std::string& pass_of(const Material& material, int kind) {
-  return kind == 0   ? material.ambient_pass
-         : kind == 1 ? material.diffuse_pass
-                     : material.specular_pass;
-}
+// The coefficients a colour pass may multiply per pixel (ka, kd, ks): what names its pass,
+// and how the kernel is told and reads it. ColourFactors' and Job's [kind] arrays are in
+// this order.
+struct PassKind {
+  std::string Material::*pass;  // the material's pass name for it (empty: none)
+  const char* scene_key;        // the scene file's key, for messages
+  const char* build_option;     // the kernel reads the planes only with it
+  KernelArgument planes[3];     // the kernel's R, G, B plane arguments
+};
+const PassKind kPassKinds[3] = {{&Material::ambient_pass,
+                                 "ambient_pass",
+                                 " -DAMBIENT_PASS",
+                                 {kAmbientPassR, kAmbientPassG, kAmbientPassB}},
+                                {&Material::diffuse_pass,
+                                 "diffuse_pass",
+                                 " -DDIFFUSE_PASS",
+                                 {kDiffusePassR, kDiffusePassG, kDiffusePassB}},
+                                {&Material::specular_pass,
+                                 "specular_pass",
+                                 " -DSPECULAR_PASS",
+                                 {kSpecularPassR, kSpecularPassG, kSpecularPassB}}};
 
-bool any_pass_of_kind(const Scene& scene, int kind) {
+bool any_pass_of_kind(const Scene& scene, const PassKind& kind) {
   return std::any_of(scene.materials.begin(), scene.materials.end(),
-                     [&](const Material& m) { return !pass_of(m, kind).empty(); });
+                     [&](const Material& m) { return !(m.*kind.pass).empty(); });
 }
 
 // How many of ka, kd and ks some material takes from a colour pass: three planes each.
 int colour_pass_kinds(const Scene& scene) {
-  return int(any_pass_of_kind(scene, 0)) + int(any_pass_of_kind(scene, 1)) +
-         int(any_pass_of_kind(scene, 2));
+  return int(std::count_if(std::begin(kPassKinds), std::end(kPassKinds),
+                           [&](const PassKind& kind) { return any_pass_of_kind(scene, kind); }));
 }
 
 KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene,
@@ -129,11 +144,17 @@ KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene,
           [](const Light& l) { return l.type != LightType::directional && l.has_attenuation(); })) {
     options += " -DATTENUATION";
   }
-  const char* pass_options[3] = {" -DAMBIENT_PASS", " -DDIFFUSE_PASS", " -DSPECULAR_PASS"};
-  for (int kind = 0; kind < 3; ++kind) {
-    if (any_pass_of_kind(scene, kind)) options += pass_options[kind];
+  for (const PassKind& kind : kPassKinds) {
+    if (any_pass_of_kind(scene, kind)) options += kind.build_option;
   }
   return config;
+}
+
+// The device time of a finished kernel run, from its profiling events (the queues profile).
+double kernel_seconds(const cl::Event& done) {
+  return double(done.getProfilingInfo<CL_PROFILING_COMMAND_END>() -
+                done.getProfilingInfo<CL_PROFILING_COMMAND_START>()) *
+         1e-9;
 }
 
 void validate_gbuffer_shape(const GBuffer& gbuffer) {
@@ -210,7 +231,7 @@ PackedScene pack_scene(const Scene& scene) {
   return packed;
 }
 
-// The per-pixel factors of ka, kd and ks (kinds 0, 1, 2) from the colour passes the
+// The per-pixel factors of ka, kd and ks (in kPassKinds' order) from the colour passes the
 // materials name: where every material names the same pass, that pass's planes in the
 // G-buffer; else planes composed here, a pixel's value from its material's pass or 1.
 // The kernel reads composed planes in place (zero-copy) until the shade ends, so the job
@@ -226,18 +247,17 @@ struct ColourFactors {
 void find_colour_factors(const GBuffer& gbuffer, const Scene& scene, ColourFactors& factors) {
   const std::size_t count = gbuffer.pixel_count();
   for (int kind = 0; kind < 3; ++kind) {
-    if (!any_pass_of_kind(scene, kind)) continue;
+    if (!any_pass_of_kind(scene, kPassKinds[kind])) continue;
     factors.used[kind] = true;
     // Each material's pass planes, null where it names none.
     std::vector<const GBuffer::ColourPass*> passes(scene.materials.size(), nullptr);
     for (std::size_t m = 0; m < scene.materials.size(); ++m) {
-      const std::string& name = pass_of(scene.materials[m], kind);
+      const std::string& name = scene.materials[m].*kPassKinds[kind].pass;
       if (name.empty()) continue;
       const auto found = gbuffer.colour_passes.find(name);
       if (found == gbuffer.colour_passes.end()) {
-        const char* keys[3] = {"ambient_pass", "diffuse_pass", "specular_pass"};
         throw Error(gbuffer.name + ": no colour pass '" + name + "', which materials[" +
-                    std::to_string(m) + "]." + keys[kind] + " names");
+                    std::to_string(m) + "]." + kPassKinds[kind].scene_key + " names");
       }
       passes[m] = &found->second;
     }
@@ -537,11 +557,8 @@ void Context::Impl::bind_arguments(Job& job, const PackedScene& packed, const Sc
   k.setArg(kNormalY, job.normal[1]);
   k.setArg(kNormalZ, job.normal[2]);
   k.setArg(kMaterialIndex, job.material);
-  const KernelArgument factor_arguments[3][3] = {{kAmbientPassR, kAmbientPassG, kAmbientPassB},
-                                                 {kDiffusePassR, kDiffusePassG, kDiffusePassB},
-                                                 {kSpecularPassR, kSpecularPassG, kSpecularPassB}};
   for (int kind = 0; kind < 3; ++kind) {
-    for (int c = 0; c < 3; ++c) k.setArg(factor_arguments[kind][c], job.colour_factors[kind][c]);
+    for (int c = 0; c < 3; ++c) k.setArg(kPassKinds[kind].planes[c], job.colour_factors[kind][c]);
   }
   k.setArg(kLights, job.lights);
   k.setArg(kLightShapes, job.shapes);
@@ -738,9 +755,7 @@ ShadeStats Context::shade(const GBuffer& gbuffer, const Scene& scene, const Shad
     cl::Event done = impl_->enqueue(lease.queue(), job);
     if (job.pixel_count > 0) {
       done.wait();
-      stats.seconds_kernel = double(done.getProfilingInfo<CL_PROFILING_COMMAND_END>() -
-                                    done.getProfilingInfo<CL_PROFILING_COMMAND_START>()) *
-                             1e-9;
+      stats.seconds_kernel = kernel_seconds(done);
     }
   } catch (const cl::Error& error) {
     rethrow_opencl(error, "running the shading kernel");
@@ -773,9 +788,7 @@ std::vector<double> detail::time_kernel(Context& context, const GBuffer& gbuffer
         continue;
       }
       done.wait();
-      const auto start = done.getProfilingInfo<CL_PROFILING_COMMAND_START>();
-      const auto end = done.getProfilingInfo<CL_PROFILING_COMMAND_END>();
-      seconds.push_back(double(end - start) * 1e-9);
+      seconds.push_back(kernel_seconds(done));
     }
   } catch (const cl::Error& error) {
     rethrow_opencl(error, "timing the shading kernel");
