@@ -38,10 +38,7 @@ TEST(Culling, RangedLightsAreCulledPerTileWithoutChangingTheResult) {
 TEST(Culling, LightsBehindEverySurfaceOfATileAreCulled) {
   // A floor facing +z, lit from below: no light can reach it, so nothing is evaluated,
   // and the image is the ambient part alone.
-  GBuffer floor(64, 32);
-  for (std::size_t i = 0; i < floor.pixel_count(); ++i) {
-    floor.set_pixel(i, {float(i % 64) * 0.1f, float(i / 64) * 0.1f, 0}, {0, 0, 1});
-  }
+  const GBuffer floor = floor_facing_up(64, 32);
   Scene scene;
   scene.observer = {3, 1, 5};
   scene.materials = {material({0.1f, 0.2f, 0.3f}, {0.5f, 0.5f, 0.5f}, {0.5f, 0.5f, 0.5f}, 8)};

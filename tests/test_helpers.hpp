@@ -35,6 +35,16 @@ inline double relative_bound(Mode mode) {
   return mode == Mode::reference ? 2e-7 : mode_error_bound(mode);
 }
 
+// A floor facing +z at z = 0, pixels 0.1 apart from the origin, material 0 everywhere.
+inline GBuffer floor_facing_up(int width, int height) {
+  GBuffer floor(width, height);
+  for (std::size_t i = 0; i < floor.pixel_count(); ++i) {
+    const std::size_t x = i % std::size_t(width), y = i / std::size_t(width);
+    floor.set_pixel(i, {float(x) * 0.1f, float(y) * 0.1f, 0}, {0, 0, 1});
+  }
+  return floor;
+}
+
 inline GBuffer one_pixel(Vec3 position, Vec3 normal, int32_t material = 0) {
   GBuffer gbuffer(1, 1);
   gbuffer.set_pixel(0, position, normal, material);

@@ -164,10 +164,7 @@ SceneAndGBuffer far_into_range_scene() {
 // 0.01, all of them together are about a third of every pixel. The skipped lights' sum
 // must stay within the tolerance: only a couple may be skipped, not all.
 TEST(ToleranceSkips, ManySmallSkipsTogetherStayWithinTheTolerance) {
-  GBuffer floor(64, 64);
-  for (std::size_t i = 0; i < floor.pixel_count(); ++i) {
-    floor.set_pixel(i, {float(i % 64) * 0.1f, float(i / 64) * 0.1f, 0}, {0, 0, 1});
-  }
+  const GBuffer floor = floor_facing_up(64, 64);
   Scene scene;
   scene.observer = {3, 3, 8};
   scene.materials = {material({0.5f, 0.5f, 0.5f}, {0.5f, 0.5f, 0.5f}, {0, 0, 0}, 1)};
