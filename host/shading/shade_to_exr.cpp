@@ -2,6 +2,7 @@
 // (include/phongcl/sequence.hpp): the whole image is never in memory, and with
 // shade_file_to_exr not the whole G-buffer either.
 
+#include <algorithm>
 #include <functional>
 #include <future>
 #include <phongcl/error.hpp>
@@ -28,6 +29,18 @@ void check_banded_output(const ShadeOptions& options, const std::string& path,
   detail::check_exr_output(path, save.compression);
 }
 
+// Rows per band where the caller leaves it to us: about 16 MiB of colour, but at least two
+// pixels per light (whole EXR blocks). Each band packs, culls and uploads every light
+// again, so a band of fewer pixels than lights would spend more on its lights than on its
+// pixels; and a scene that large already holds about as much memory as such a band.
+int default_band_rows(int width, int height, const Scene& scene) {
+  const std::size_t for_lights = 2 * scene.lights.size() / std::size_t(std::max(1, width));
+  const std::size_t block = std::size_t(detail::kExrBlockRows);
+  const std::size_t rows = std::max(std::size_t(detail::strip_rows(std::size_t(width), 3)),
+                                    (for_lights + block - 1) / block * block);
+  return int(std::min(rows, (std::size_t(std::max(1, height)) + block - 1) / block * block));
+}
+
 // Rows [first_row, first_row + rows) of the frame's G-buffer.
 using BandSource = std::function<GBuffer(int first_row, int rows)>;
 
@@ -36,8 +49,7 @@ ShadeStats shade_bands_to_exr(DeviceGroup& devices, int width, int height,
                               const BandSource& band_of, const Scene& scene,
                               const ShadeOptions& options, const std::string& path,
                               const SaveOptions& save, int band_rows) {
-  // About 16 MiB of colour per band by default.
-  if (band_rows == 0) band_rows = detail::strip_rows(std::size_t(width), 3);
+  if (band_rows == 0) band_rows = default_band_rows(width, height, scene);
   const std::vector<RowBand> bands = detail::bands_of(height, band_rows);
   struct Band {
     Image image;

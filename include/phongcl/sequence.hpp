@@ -46,7 +46,8 @@ struct SequenceOptions {
 PHONGCL_API void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence);
 
 // Shades a frame and writes it to the EXR file `path` band by band: each band of
-// `band_rows` rows (a multiple of 32; 0 chooses about 16 MiB of colour) is written as soon
+// `band_rows` rows (a multiple of 32; 0 chooses about 16 MiB of colour, but two pixels per
+// light at least, as each band handles every light again) is written as soon
 // as it is shaded, while the next one is shaded, so that the whole image is never in
 // memory (large frames, docs/api.md). The file's bytes are those save_image writes of
 // devices.shade's image; the statistics returned sum the bands (`bands` counts them where
