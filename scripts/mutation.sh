@@ -37,7 +37,7 @@ mutations=(
   "culling margin of the wrong sign|host/shading/culling.cpp|return bound < -kMargin * scale;|return bound < kMargin * scale;|"
   "culling range test without its margin, halved|host/shading/culling.cpp|light.range * (1 + kMargin)|light.range * 0.5|"
   "tolerance bound times 10|host/shading/culling.cpp|<= tolerance * b.ambient_low[c] * ambient_total[c]|<= 10 * tolerance * b.ambient_low[c] * ambient_total[c]|"
-  "lobe floor times 1000 (precise)|kernels/accuracy.h|#define PHONGCL_PRECISE_LOBE_FLOOR 0x1p-24f|#define PHONGCL_PRECISE_LOBE_FLOOR 0x1p-14f|"
+  "lobe floor times 1000 (precise)|kernels/phong.cl|#define LOBE_FLOOR PHONGCL_PRECISE_LOBE_FLOOR|#define LOBE_FLOOR (PHONGCL_PRECISE_LOBE_FLOOR * 1024)|"
   "zero normals not background|kernels/phong.cl|(raw_normal.x != 0 \| raw_normal.y != 0 \| raw_normal.z != 0) &|(raw_normal.x == raw_normal.x) &|"
   "rows not padded to whole vectors|host/shading/context.cpp|return (std::size_t(width) + vector - 1) / vector * vector;|return std::size_t(width);|"
   "light blocks not summed (only the last block counts)|kernels/phong.cl|diffuse_sum_r += block_diffuse_r;|diffuse_sum_r = block_diffuse_r;|"
@@ -130,10 +130,12 @@ cmake --build "$build" -j "$(nproc)" --target phongcl_tests phongcl_stress_witho
   phongcl_no_fp64_shim >/dev/null
 shim=$(find "$build/tests" -name 'libphongcl_no_fp64_shim.so' | head -n 1)
 
-# Runs the tests of one mutation; true if they pass (the mutation survived).
+# Runs the tests of one mutation; true if they pass (the mutation survived). The first
+# failing test ends the run: one is enough to catch it, and the stage stays short.
 tests_pass() {
   local filter=$1
-  "$build/tests/phongcl_tests" --gtest_filter="$filter" >"$work/last_run.txt" 2>&1 || return 1
+  "$build/tests/phongcl_tests" --gtest_filter="$filter" --gtest_fail_fast >"$work/last_run.txt" 2>&1 ||
+    return 1
   # The device without fp64 takes the float-float rescue: its stress suite counts too.
   if [[ $filter == *Stress* ]]; then
     LD_PRELOAD=$shim "$build/tests/phongcl_stress_without_fp64" >>"$work/last_run.txt" 2>&1 ||
@@ -180,8 +182,7 @@ EOF
   else
     first=$(grep -m1 -E '^\[  FAILED  \]' "$work/last_run.txt" |
       sed 's/^\[  FAILED  \] //; s/, where.*//; s/ ([0-9]* ms)$//' || true)
-    failed=$(grep -cE '^\[  FAILED  \] .*\([0-9]+ ms\)$' "$work/last_run.txt" || true)
-    verdict="caught: $failed tests fail, first ${first:-?}"
+    verdict="caught by ${first:-?}"
     caught=$((caught + 1))
   fi
   cp "$work/original" "$target"
