@@ -124,7 +124,9 @@ start=$SECONDS
 echo "=== mutation: copying the tracked files to $tree and building"
 rm -rf "$tree"
 mkdir -p "$tree" "$build"
-git ls-files -z | tar --null -T - -cf - | tar -xf - -C "$tree"
+# -m: the copy's files are newer than any object in $build, also one that an interrupted
+# run compiled from a mutated file (else make would keep that object).
+git ls-files -z | tar --null -T - -cf - | tar -xmf - -C "$tree"
 cmake -S "$tree" -B "$build" -DCMAKE_BUILD_TYPE=Release -DPHONGCL_BUILD_BENCH=OFF >/dev/null
 cmake --build "$build" -j "$(nproc)" --target phongcl_tests phongcl_stress_without_fp64 phongcl_tool \
   phongcl_no_fp64_shim >/dev/null
