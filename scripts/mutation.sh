@@ -3,7 +3,7 @@
 # the model, a guarantee or a skip wrong; the tests named beside it must then fail. The run
 # fails unless every mutation is caught.
 #
-#   scripts/mutation.sh              # every mutation (about 10 minutes on 2 cores)
+#   scripts/mutation.sh              # every mutation (about 12 minutes on 2 cores)
 #   scripts/mutation.sh NAME ...     # only these
 #   scripts/mutation.sh --check      # only that every original text is in its file (seconds;
 #                                    # ctest mutation.list_matches_the_sources runs it)
