@@ -171,6 +171,22 @@ void copy_array(const py::array& a, const std::vector<Out*>& planes, Convert con
   });
 }
 
+// Sizes the planes a copy then fills, several at once on large G-buffers: their first
+// touch (zero-filling fresh pages) costs about as much as the copy itself.
+template <typename Plane>
+void size_planes(const std::vector<Plane*>& planes, std::size_t count) {
+  py::gil_scoped_release release;
+  if (count < (std::size_t(1) << 16) || planes.size() < 2) {
+    for (Plane* plane : planes) plane->resize(count);
+    return;
+  }
+  std::thread helper([&] {
+    for (std::size_t i = 1; i < planes.size(); i += 2) planes[i]->resize(count);
+  });
+  for (std::size_t i = 0; i < planes.size(); i += 2) planes[i]->resize(count);
+  helper.join();
+}
+
 void copy_floats(const py::array& a, const std::vector<float*>& planes) {
   copy_array(a, planes, [](auto v) { return static_cast<float>(v); });
 }
@@ -242,10 +258,9 @@ phongcl::GBuffer make_gbuffer(const py::object& positions, const py::object& nor
   g.height = int(height);
   g.name = name;
   const std::size_t count = g.pixel_count();
-  for (auto* plane :
-       {&g.position_x, &g.position_y, &g.position_z, &g.normal_x, &g.normal_y, &g.normal_z}) {
-    plane->resize(count);
-  }
+  size_planes(std::vector<std::vector<float>*>{&g.position_x, &g.position_y, &g.position_z,
+                                               &g.normal_x, &g.normal_y, &g.normal_z},
+              count);
   copy_floats(p, {g.position_x.data(), g.position_y.data(), g.position_z.data()});
   copy_floats(n, {g.normal_x.data(), g.normal_y.data(), g.normal_z.data()});
   if (m) {
@@ -255,7 +270,7 @@ phongcl::GBuffer make_gbuffer(const py::object& positions, const py::object& nor
   }
   for (const auto& [pass, array] : passes) {
     phongcl::GBuffer::ColourPass& planes = g.colour_passes[pass];
-    for (auto* plane : {&planes.r, &planes.g, &planes.b}) plane->resize(count);
+    size_planes(std::vector<std::vector<float>*>{&planes.r, &planes.g, &planes.b}, count);
     copy_floats(array, {planes.r.data(), planes.g.data(), planes.b.data()});
   }
   return g;
