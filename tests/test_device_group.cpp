@@ -60,6 +60,27 @@ TEST(DeviceGroup, TheSplitIsBitIdenticalToOneDevice) {
   }
 }
 
+// Into an image that holds another frame (more channels, other values): the bands cover
+// every pixel of it, so what the image held before leaves no trace.
+TEST(DeviceGroup, AnImageReusedForAnotherFrameIsThatFramesAlone) {
+  DeviceGroup group = two_or_more_devices();
+  SyntheticOptions options;
+  options.width = 96;
+  options.height = 70;
+  options.light_count = 8;
+  const SceneAndGBuffer first = make_synthetic(options);
+  options.seed = 2;
+  const SceneAndGBuffer second = make_synthetic(options);
+  ShadeOptions with_aov;
+  with_aov.aov = true;
+  Image image;
+  group.shade(first.gbuffer, first.scene, with_aov, image);
+  group.shade(second.gbuffer, second.scene, {}, image);
+  const Image alone = shared_context().shade(second.gbuffer, second.scene);
+  EXPECT_EQ(image.channels, alone.channels);
+  EXPECT_TRUE(image.planes == alone.planes);
+}
+
 TEST(DeviceGroup, BandsCarryTheColourPassesAndEveryLightType) {
   DeviceGroup group = two_or_more_devices();
   SyntheticOptions options;

@@ -114,21 +114,20 @@ bool any_rank_failed(const MpiJob& job, int failure, const std::string& message)
   return true;
 }
 
-// This rank's band {first row, rows} of a frame `height` rows tall: an equal share of the
-// frame as split_rows cuts it (whole 16-row steps, the rest to the last rank).
-std::pair<int, int> band_of_rank(const MpiJob& job, int height) {
-  const RowBand band = split_rows(
-      height, std::vector<double>(std::size_t(job.size()), 1.0))[std::size_t(job.rank())];
-  return {band.first_row, band.rows};
+// This rank's band of a frame `height` rows tall: an equal share of the frame as
+// split_rows cuts it (whole 16-row steps, the rest to the last rank).
+RowBand band_of_rank(const MpiJob& job, int height) {
+  return split_rows(height,
+                    std::vector<double>(std::size_t(job.size()), 1.0))[std::size_t(job.rank())];
 }
 
-// Every rank's band (`rows` rows from `first_row`) gathered channel by channel into rank
-// 0's image; the other ranks' stays empty. `counts`: the pixels of each rank's band.
-Image gather_bands(const MpiJob& job, const Image& band, int width, int height, int first_row,
-                   int rows, std::vector<int>& counts) {
+// Every rank's band (`rows` of the frame, its image `band`) gathered channel by channel into
+// rank 0's image; the other ranks' stays empty. `counts`: the pixels of each rank's band.
+Image gather_bands(const MpiJob& job, const Image& band, int width, int height, const RowBand& rows,
+                   std::vector<int>& counts) {
   counts.assign(std::size_t(job.size()), 0);
   std::vector<int> offsets(std::size_t(job.size()));
-  const int count = rows * width, offset = first_row * width;
+  const int count = rows.rows * width, offset = rows.first_row * width;
   MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
   MPI_Gather(&offset, 1, MPI_INT, offsets.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
   Image image;
@@ -220,14 +219,15 @@ int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices, const
   // rank reports it, which for an error in some rows is the one whose band holds the first.
   Image band;
   std::string message;
-  int width = 0, height = 0, first_row = 0, rows = 0;
+  int width = 0, height = 0;
+  RowBand rows;
   try {
     const Scene scene = load_scene(frame.scene_path, frame.limits);
     std::tie(width, height) = gbuffer_size(frame.gbuffer_path, frame.limits);
-    std::tie(first_row, rows) = band_of_rank(job, height);
+    rows = band_of_rank(job, height);
     // The shade checks the band's material indices, naming pixels by their frame row.
-    band = devices.shade(load_gbuffer_rows(frame.gbuffer_path, first_row, rows, frame.limits,
-                                           colour_passes_used(scene)),
+    band = devices.shade(load_gbuffer_rows(frame.gbuffer_path, rows.first_row, rows.rows,
+                                           frame.limits, colour_passes_used(scene)),
                          scene, frame.shade);
   } catch (const Error& error) {
     message = error.what();
@@ -236,7 +236,7 @@ int render_split_frame_over_ranks(const MpiJob& job, DeviceGroup& devices, const
   if (any_rank_failed(job, message.empty() ? INT_MAX : job.rank(), message)) return 1;
 
   std::vector<int> counts;
-  const Image image = gather_bands(job, band, width, height, first_row, rows, counts);
+  const Image image = gather_bands(job, band, width, height, rows, counts);
   int status = 0;
   if (job.rank() == 0) {
     std::string bands = " (" + std::to_string(job.size()) + " ranks, bands of";

@@ -51,7 +51,7 @@ void paste_band(const Image& band_image, const RowBand& band, int width, int hei
     frame.width = width;
     frame.height = height;
     frame.channels = band_image.channels;
-    frame.planes.assign(frame.channels.size() * frame.pixel_count(), 0.0f);
+    frame.planes.resize(frame.channels.size() * frame.pixel_count());
   }
   const std::size_t offset = std::size_t(band.first_row) * std::size_t(width);
   for (std::size_t c = 0; c < frame.channels.size(); ++c) {

@@ -3,7 +3,7 @@
 // for the device), DeviceGroup (several devices on one frame), shade_to_exr (each band
 // written as it is shaded) and the tool's --split-frame (a band per MPI rank). Every pixel
 // is shaded alone, so any cut gives the same pixels; bands are cut in whole culling tiles
-// (kBandRowStep) so that each band's tiles are those of the whole frame.
+// (band_row_step) so that each band's tiles are those of the whole frame.
 #pragma once
 
 #include <cstdint>
@@ -24,7 +24,8 @@ int band_row_step();
 std::vector<RowBand> bands_of(int height, int band_rows);
 
 // Copies `band`'s image into rows band.first_row.. of `frame` (width x height pixels),
-// which the first band pasted (first_row 0, or frame without channels) shapes.
+// which the first band pasted (first_row 0, or frame without channels) shapes, keeping
+// the memory `frame` has: the bands cover every row, so nothing is filled beforehand.
 void paste_band(const Image& band_image, const RowBand& band, int width, int height, Image& frame);
 
 // The most rows of `width` pixels padded to `row_pixels` on the device that one shade's

@@ -242,6 +242,7 @@ struct ColourFactors {
   std::vector<float> composed[3][3];
 
   bool any() const { return used[0] || used[1] || used[2]; }
+  int kinds() const { return int(used[0]) + int(used[1]) + int(used[2]); }
 };
 
 void find_colour_factors(const GBuffer& gbuffer, const Scene& scene, ColourFactors& factors) {
@@ -411,10 +412,8 @@ ShadeStats Context::Impl::shade_in_bands(Context& owner, const GBuffer& gbuffer,
 
 void Context::Impl::check_device_memory(const Job& job, const GBuffer& gbuffer,
                                         const PackedScene& packed) const {
-  const int pass_kinds =
-      int(job.factors.used[0]) + int(job.factors.used[1]) + int(job.factors.used[2]);
   const detail::PlaneBytes planes =
-      detail::plane_bytes(job.padded_count, job.channel_count, pass_kinds);
+      detail::plane_bytes(job.padded_count, job.channel_count, job.factors.kinds());
   const std::uint64_t output = planes.output;
   const std::uint64_t scene_bytes =
       (packed.lights.size() + packed.shapes.size() + packed.materials.size()) * sizeof(float);

@@ -146,7 +146,7 @@ ShadeStats DeviceGroup::shade(const GBuffer& gbuffer, const Scene& scene,
       results[member] = std::async(std::launch::async, shade_band, member);
   }
 
-  image = Image{};
+  image.channels.clear();  // the first band pasted shapes it, in the memory it has
   ShadeStats stats;
   std::vector<double> seconds(size(), 0);
   for (std::size_t member = 0; member < size(); ++member) {
