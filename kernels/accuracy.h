@@ -28,4 +28,11 @@
 // cos(theta_r) is recomputed in double (or float-float): a tenth of the bound.
 #define PHONGCL_PRECISE_LOBE_BUDGET 1e-6f
 
+// A lobe raised to a shininess alpha shared by every material, a whole or half number, by
+// a multiplication chain and a square root (-DSHININESS_HALVES) carries at most alpha + 6
+// roundings of its own (the chain's, and a square root from a refined 1/sqrt estimate):
+// chains only up to these shininesses, longer ones take log and exp.
+#define PHONGCL_PRECISE_LONGEST_CHAIN 32
+#define PHONGCL_FAST_LONGEST_CHAIN 1024
+
 #endif

@@ -8,7 +8,8 @@
 //   -DREAL_DOUBLE       evaluate in double precision (mode reference; cl_khr_fp64)
 //   -DWIDTH=n           pixels per work-item: 2, 4, 8 or 16 (default 16)
 //   -DFAST              cheaper approximations (mode fast); needs WIDTH=16
-//   -DINTEGER_SHININESS=n  with FAST: every material's shininess is the integer n
+//   -DSHININESS_HALVES=n  every material's shininess is n / 2 (1 <= n / 2 <= the mode's
+//                       longest chain, accuracy.h): the lobe by a multiplication chain
 //   -DWITH_AOV          also write the ambient, diffuse and specular parts
 //   -DLIGHT_BLOCK=n     lights summed per partial sum (bounds accumulation error);
 //                       default PHONGCL_LIGHT_BLOCK (kernels/layout.h)
@@ -500,6 +501,25 @@ HELPER realv cone_t_exact(__global const float* shape, real light_x, real light_
 #endif
 #endif
 
+#ifdef SHININESS_HALVES
+// x^(halves / 2) for x in (0, 1]: every material has the shininess halves / 2, a whole or
+// half number, raised to by a multiplication chain (unrolled at build time) and, for an odd
+// count of halves, sqrt(x) = x / sqrt(x) from inverse_sqrt (where the hardware has its
+// estimate, a square root instruction takes several times longer): no more than halves / 2
+// roundings and the square root's few (accuracy.h). The caller passes only x whose power is
+// above 2^-125 (see lobe_cos_limit), so no product goes subnormal.
+HELPER realv power_of_halves(realv x, int halves) {
+  realv power = (halves & 1) ? x * inverse_sqrt(x) : (realv)1;
+  realv base = x;
+#pragma unroll
+  for (int e = halves >> 1; e > 0; e >>= 1) {
+    if (e & 1) power *= base;
+    base *= base;
+  }
+  return power;
+}
+#endif
+
 // max(cos, 0)^shininess for shininess > 0.
 //
 // Lobe values below about 2^-125 are flushed to 0: subnormal floats cost CPUs a
@@ -508,19 +528,9 @@ HELPER realv cone_t_exact(__global const float* shape, real light_x, real light_
 // From cos = cos(theta_r) in (0, 1] itself: fast mode's error budget absorbs the
 // rounding of cos near 1 (see the light loop).
 HELPER realv specular_lobe(realv cos_reflect, realv shininess) {
-#ifdef INTEGER_SHININESS
-  // Every material has this integer shininess: a multiplication chain (unrolled). The
-  // caller passes only cos > 2^(-125 / n) (see lobe_cos_limit), so no product goes
-  // subnormal.
+#ifdef SHININESS_HALVES
   (void)shininess;
-  realv base = cos_reflect;
-  realv power = 1;
-#pragma unroll
-  for (int e = INTEGER_SHININESS; e > 0; e >>= 1) {
-    if (e & 1) power *= base;
-    base *= base;
-  }
-  return power;
+  return power_of_halves(cos_reflect, SHININESS_HALVES);
 #else
   return fast_exp2(shininess * fast_log2(cos_reflect));
 #endif
@@ -583,10 +593,18 @@ HELPER realv exp_nonpositive(realv x) {
 // From s = 1 - cos >= 0, s < 1: computing s = |k - v|^2 / 2 keeps cos^alpha accurate near
 // cos = 1 at high shininess, where 1 - cos rounded in float would be off by alpha ulps.
 HELPER realv specular_lobe(realv s, realv shininess) {
+#ifdef SHININESS_HALVES
+  // 1 - s = u + c exactly (see log_one_minus), and (u + c)^alpha = u^(alpha - 1) (u + alpha
+  // c) to far below an ulp, c being below half an ulp of u.
+  realv u = 1 - s;
+  realv c = ((realv)1 - u) - s;
+  return power_of_halves(u, SHININESS_HALVES - 2) * fma(shininess, c, u);
+#else
   const real smallest_exponent = -86;  // e^-86 is about 4.5e-38
   realv exponent = shininess * log_one_minus(s);
   realv lobe = exp_nonpositive(fmax(exponent, smallest_exponent));
   return select(lobe, (realv)0, exponent < smallest_exponent);
+#endif
 }
 #endif
 
@@ -612,7 +630,7 @@ __kernel void shade(__global const float* restrict position_x,
                     __global const int* restrict tile_lights,         // light indices
                     int row_vectors, int tiles_x, int tile_shift,
                     __global const float* restrict materials,
-                    __global const real* restrict ambient_intensity,  // sum of I_m, rgb
+                    __global const real* restrict ambient_intensity,  // sum of I_m rgb, largest I_m
                     int intensity_exponent,  // intensities arrive divided by 2^this
                     float observer_x, float observer_y, float observer_z,
                     float background_r, float background_g, float background_b,
@@ -677,9 +695,12 @@ __kernel void shade(__global const float* restrict position_x,
                          (realv)observer_z - p.z};
     realv observer_distance;
     vec3v v = normalize_with_length(to_observer, &observer_distance);
-#ifdef FAST
-    realv n_dot_v = dot3(n, v);  // for cos(theta_r) = 2 (n . l)(n . v) - l . v
-#endif
+    // The view direction mirrored about the normal, r = 2 (n . v) n - v: the light's mirror
+    // direction k = 2 (n . l) n - l has k . v = l . r, so cos(theta_r) = l . r and
+    // s = 1 - cos(theta_r) = |l - r|^2 / 2, with no mirror formed per light.
+    const realv twice_n_dot_v = (realv)2 * dot3(n, v);
+    const vec3v mirrored_view = {fma(twice_n_dot_v, n.x, -v.x), fma(twice_n_dot_v, n.y, -v.y),
+                                 fma(twice_n_dot_v, n.z, -v.z)};
 
     // Per-lane material coefficients: broadcast when every lane has the same material (the
     // usual case), else gathered lane by lane (16 x 10 scalar loads).
@@ -747,13 +768,31 @@ __kernel void shade(__global const float* restrict position_x,
     }
     // cos(theta_r)^alpha > floor where cos(theta_r) > lobe_cos_limit, i.e. s < lobe_s_limit.
     realv lobe_cos_limit = exp2(log2((realv)LOBE_FLOOR * ambient_over_specular) / shininess);
-#if defined(FAST) && defined(INTEGER_SHININESS)
+#ifdef SHININESS_HALVES
     // Below this base the lobe is under 2^-125 (and its chain would pass through slow
     // subnormals): such lobes count as outside it.
-    lobe_cos_limit = fmax(lobe_cos_limit, exp2(-125.0f / INTEGER_SHININESS));
+    const realv chain_floor = exp2(-250.0f / SHININESS_HALVES);
+    lobe_cos_limit = fmax(lobe_cos_limit, chain_floor);
 #endif
-#ifndef FAST
-    realv lobe_s_limit = (realv)1 - lobe_cos_limit;
+#ifdef FAST
+    lobe_cos_limit = select((realv)2, lobe_cos_limit, lobe_lanes);  // no lobe: no cos above 2
+#else
+    realv lobe_s_limit = select((realv)-1, (realv)1 - lobe_cos_limit, lobe_lanes);  // nor s < -1
+#endif
+#ifdef LOBE_RESCUE
+    // The rescue's test in the light loop (see there) is alpha 3e-8 g(s) peak
+    // specular_over_ambient > budget with g(s) = sqrt(s) (1 - s)^(alpha - 1), which is
+    // largest at s = 1 / (2 alpha - 1) for alpha > 1, 1 at alpha = 1 (and unbounded below):
+    // with the scene's brightest light for peak, twice that bound within the budget in every
+    // lane means that no light's lobe here can need the rescue, and the loop skips its test.
+    realv peak_s = (realv)1 / fmax((realv)2 * shininess - 1, (realv)1);
+    realv peak_g = select(sqrt(peak_s) * exp2((shininess - 1) * log2((realv)1 - peak_s)), (realv)1,
+                          shininess <= 1);
+    peak_g = select(peak_g, (realv)INFINITY, shininess < 1);
+    const bool may_need_rescue =
+        any_lane(lobe_lanes & ((realv)2 * shininess * (realv)3e-8f * peak_g *
+                                   (realv)ambient_intensity[3] * specular_over_ambient >
+                               (realv)PHONGCL_PRECISE_LOBE_BUDGET));
 #endif
 #endif
 
@@ -803,7 +842,7 @@ __kernel void shade(__global const float* restrict position_x,
         distance = squared * inverse;
         realv cos_normal = dot3(n, to_light) * inverse;
 #ifdef FAST
-        realv light_dot_v = dot3(to_light, v) * inverse;
+        realv cos_reflect = dot3(to_light, mirrored_view) * inverse;
 #endif
 #ifdef SPOT_LIGHTS
         vec3v l = {to_light.x * inverse, to_light.y * inverse, to_light.z * inverse};
@@ -815,7 +854,7 @@ __kernel void shade(__global const float* restrict position_x,
           distance = select(rescaled_distance, distance, safe);
           cos_normal = select(dot3(n, rescaled), cos_normal, safe);
 #ifdef FAST
-          light_dot_v = select(dot3(rescaled, v), light_dot_v, safe);
+          cos_reflect = select(dot3(rescaled, mirrored_view), cos_reflect, safe);
 #endif
 #ifdef SPOT_LIGHTS
           l.x = select(rescaled.x, l.x, safe);
@@ -835,8 +874,9 @@ __kernel void shade(__global const float* restrict position_x,
                               fabs(cos_normal) < ACCURATE_COS_BELOW);
         }
 #endif
-        maskv lit = cos_normal > 0 & distance > 0;
-#if !defined(NO_SPECULAR) && !defined(INTEGER_SHININESS)
+        // A light at the pixel itself (distance 0) has a NaN direction: not lit either.
+        maskv lit = cos_normal > 0;
+#if !defined(NO_SPECULAR) && !defined(SHININESS_HALVES)
         // Worth a branch only when it saves an expensive lobe: a data-dependent branch
         // the CPU mispredicts costs about as much as a cheap lobe.
         if (!any_lane(lit)) continue;
@@ -848,21 +888,26 @@ __kernel void shade(__global const float* restrict position_x,
         const realv specular = 0;
 #else
 #ifdef FAST
-        // cos(theta_r) = k . v with k = 2 (n . l) n - l, from n . v: five operations. Its
-        // rounding, amplified by alpha <= 1000, stays near 3e-4 of the lobe.
-        realv cos_reflect = fma((realv)2 * cos_normal, n_dot_v, -light_dot_v);
-        maskv in_lobe = lit & lobe_lanes & cos_reflect > lobe_cos_limit;
+        // cos(theta_r) = l . r (above). Its rounding, amplified by alpha <= 1000, stays near
+        // 3e-4 of the lobe.
+        maskv in_lobe = lit & cos_reflect > lobe_cos_limit;
         realv lobe_argument = cos_reflect;
-#else
-        // Mirror direction k = 2 (n . l) n - l; s = |k - v|^2 / 2 = 1 - k . v.
-        vec3v k_minus_v = {fma((realv)2 * cos_normal, n.x, -l.x) - v.x,
-                           fma((realv)2 * cos_normal, n.y, -l.y) - v.y,
-                           fma((realv)2 * cos_normal, n.z, -l.z) - v.z};
-        realv s = (realv)0.5 * dot3(k_minus_v, k_minus_v);
-        maskv in_lobe = lit & lobe_lanes & s < lobe_s_limit;
-        realv lobe_argument = s;
+        const realv outside_lobe = 1;  // cos 1: a lobe of 1, no subnormal on the way
+#ifdef SHININESS_HALVES
+        const realv chain_argument = fmax(lobe_argument, chain_floor);
 #endif
-#ifdef INTEGER_SHININESS
+#else
+        // s = |l - r|^2 / 2 (above): the difference keeps s accurate near 0.
+        vec3v l_minus_r = {l.x - mirrored_view.x, l.y - mirrored_view.y, l.z - mirrored_view.z};
+        realv s = (realv)0.5 * dot3(l_minus_r, l_minus_r);
+        maskv in_lobe = lit & s < lobe_s_limit;
+        realv lobe_argument = s;
+        const realv outside_lobe = 0;  // s 0: a lobe of 1, no subnormal on the way
+#ifdef SHININESS_HALVES
+        const realv chain_argument = fmin(lobe_argument, (realv)1 - chain_floor);
+#endif
+#endif
+#ifdef SHININESS_HALVES
         // The shininess is n >= 1: no lane has a Lambertian lobe, and the chain is cheap
         // enough to run without a branch.
         realv specular = 0;
@@ -871,26 +916,36 @@ __kernel void shade(__global const float* restrict position_x,
         if (any_lane(in_lobe))
 #endif
         {
-          // Lanes outside the lobe get a harmless argument (cos or s of 0.5).
-          realv lobe = specular_lobe(select((realv)0.5, lobe_argument, in_lobe), shininess);
+#ifdef SHININESS_HALVES
+          // Every lane, its argument clamped to where the chain stays clear of subnormals
+          // (the same in the lobe); lanes outside it are dropped below.
+          realv lobe = specular_lobe(chain_argument, shininess);
+#else
+          // Lanes outside the lobe get a harmless argument.
+          realv lobe = specular_lobe(select(outside_lobe, lobe_argument, in_lobe), shininess);
+#endif
 #ifdef LOBE_RESCUE
           // The float lobe's error is about alpha 3e-8 sqrt(s) / (1 - s) of itself; where
           // that times its share of the pixel (bounded by ks lobe I_m / (ka sum I)) could
-          // pass PHONGCL_PRECISE_LOBE_BUDGET, s is recomputed in double. Compared squared: no square root of s
-          // in the light loop (both sides are >= 0).
-          const real light_peak = fmax(light[3], fmax(light[4], light[5]));
-          realv error_scale = shininess * (realv)3e-8f * lobe * light_peak * specular_over_ambient;
-          realv error_budget = (realv)PHONGCL_PRECISE_LOBE_BUDGET * ((realv)1 - s);
-          maskv needs_double =
-              in_lobe & (error_scale * error_scale * s > error_budget * error_budget);
-          if (any_lane(needs_double)) {
-            realv exact_s = lobe_s_exact(p, light_origin,
-                                         raw_normal_of(group, geometry, normal_x, normal_y,
-                                                       normal_z),
-                                         light_x, light_y, light_z, observer_x, observer_y,
-                                         observer_z);
-            lobe = select(lobe, specular_lobe(select((realv)0.5, exact_s, in_lobe), shininess),
-                          needs_double);
+          // pass PHONGCL_PRECISE_LOBE_BUDGET, s is recomputed in double. Compared squared:
+          // no square root of s in the light loop (both sides are >= 0). Skipped where the
+          // bound before the loop rules it out for every light.
+          if (may_need_rescue) {
+            const real light_peak = fmax(light[3], fmax(light[4], light[5]));
+            realv error_scale =
+                shininess * (realv)3e-8f * lobe * light_peak * specular_over_ambient;
+            realv error_budget = (realv)PHONGCL_PRECISE_LOBE_BUDGET * ((realv)1 - s);
+            maskv needs_double =
+                in_lobe & (error_scale * error_scale * s > error_budget * error_budget);
+            if (any_lane(needs_double)) {
+              realv exact_s = lobe_s_exact(p, light_origin,
+                                           raw_normal_of(group, geometry, normal_x, normal_y,
+                                                         normal_z),
+                                           light_x, light_y, light_z, observer_x, observer_y,
+                                           observer_z);
+              lobe = select(lobe, specular_lobe(select(outside_lobe, exact_s, in_lobe), shininess),
+                            needs_double);
+            }
           }
 #endif
           specular = select(specular, lobe, in_lobe);

@@ -29,8 +29,9 @@ model_tests='*ClosedForm*:*AgainstReference*:*Stress*:Culling*:*Degenerate*:Comp
 # name | file | original text | mutated text | test filter (default: model_tests)
 mutations=(
   "ambient from the mean intensity|host/shading/context.cpp|packed.ambient_intensity[c] += intensity;|packed.ambient_intensity[c] += intensity / double(scene.lights.size());|"
-  "mirror direction without its factor 2 (precise)|kernels/phong.cl|fma((realv)2 * cos_normal, n.x, -l.x)|fma((realv)1 * cos_normal, n.x, -l.x)|"
-  "mirror direction without its factor 2 (fast)|kernels/phong.cl|fma((realv)2 * cos_normal, n_dot_v, -light_dot_v)|fma((realv)1 * cos_normal, n_dot_v, -light_dot_v)|"
+  "mirrored view without its factor 2|kernels/phong.cl|const realv twice_n_dot_v = (realv)2 * dot3(n, v);|const realv twice_n_dot_v = (realv)1 * dot3(n, v);|"
+  "lobe chain without the square root of a half shininess|kernels/phong.cl|(halves & 1) ? x * inverse_sqrt(x) : (realv)1;|(realv)1;|*Stress*"
+  "lobe rescue ruled out before the light loop|kernels/phong.cl|(realv)2 * shininess * (realv)3e-8f * peak_g *|(realv)0 * shininess * (realv)3e-8f * peak_g *|*Stress*:*ClosedForm*"
   "pseudo-Lambertian lobe without the cos(theta_n) > 0 gate|kernels/phong.cl|select((realv)0, (realv)1, lit & lambertian_lobe)|select((realv)0, (realv)1, lambertian_lobe)|"
   "accurate cosine switched off (precise)|kernels/phong.cl|#define ACCURATE_COS_BELOW 5e-2f|#define ACCURATE_COS_BELOW 0.0f|"
   "range window (d/R)^2 instead of (d/R)^4|kernels/phong.cl|clamp((realv)1 - q2 * q2, (realv)0, (realv)1)|clamp((realv)1 - q2, (realv)0, (realv)1)|"

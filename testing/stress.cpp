@@ -238,7 +238,9 @@ std::vector<StressCase> stress_cases() {
     o.scene.observer = {o.gbuffer.position_x[5], o.gbuffer.position_y[5], o.gbuffer.position_z[5]};
     add(std::move(o), "on surface", "observer exactly on a surface point");
   }
-  for (float alpha : {0.0f, 1e-6f, 0.5f, 1000.0f, 10000.0f}) {
+  // One shininess for every material: 1.5, 24.5 and 32 raise the lobe by a multiplication
+  // chain in both modes, 1000 in fast only (-DSHININESS_HALVES), the others by log and exp.
+  for (float alpha : {0.0f, 1e-6f, 0.5f, 1.5f, 24.5f, 32.0f, 1000.0f, 10000.0f}) {
     StressCase c = base_case(5);
     for (Material& m : c.scene.materials) m.shininess = alpha;
     c.bounded = alpha <= 1000;
@@ -249,11 +251,13 @@ std::vector<StressCase> stress_cases() {
     StressCase diffuse = base_case(11), specular = base_case(11);
     for (Material& m : diffuse.scene.materials) m.ambient = m.specular = {0, 0, 0};
     for (Material& m : specular.scene.materials) m.ambient = m.diffuse = {0, 0, 0};
-    StressCase sharp = specular;
+    StressCase sharp = specular, chained = specular;
     for (Material& m : sharp.scene.materials) m.shininess = 1000;
+    for (Material& m : chained.scene.materials) m.shininess = 24.5f;
     add(std::move(diffuse), "single term", "diffuse only (ka = ks = 0)");
     add(std::move(specular), "single term", "specular only (ka = kd = 0)");
     add(std::move(sharp), "single term", "specular only, shininess 1000");
+    add(std::move(chained), "single term", "specular only, shininess 24.5 (a chain)");
   }
   for (double cosine : {1e-7, 1e-5, 1e-3}) {
     add(grazing_case(cosine), "grazing", exponent_name("cos(theta_n) about", cosine));

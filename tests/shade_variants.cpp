@@ -1,5 +1,5 @@
 // Shades tiny inputs with kernel variants (modes reference, precise, fast, each with and
-// without AOVs, each on scenes with and without specular, with an integer shininess, and
+// without AOVs, each on scenes with and without specular, with a chained shininess, and
 // with every light type, attenuation and colour passes):
 // all modes by default, or the one named by the arguments ("precise aov").
 // Run under Oclgrind by scripts/oclgrind.sh, whose memory and data-race checks then cover
@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
     synthetic_options.light_range = 8;  // lights with a range
     const SceneAndGBuffer synthetic = make_synthetic(synthetic_options);
     // The build options that depend on the scene: no specular anywhere (-DNO_SPECULAR) and
-    // one integer shininess (fast: -DINTEGER_SHININESS).
+    // one shininess for the lobe's multiplication chain (-DSHININESS_HALVES).
     SceneAndGBuffer matte = synthetic, integer_shininess = synthetic;
     for (Material& m : matte.scene.materials) m.specular = {0, 0, 0};
     for (Material& m : integer_shininess.scene.materials) m.shininess = 32;

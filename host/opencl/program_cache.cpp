@@ -30,7 +30,7 @@ struct ProgramKey {
   }
 };
 
-// Programs kept at most: build options depend on the scene (an integer shininess is one),
+// Programs kept at most: build options depend on the scene (a chained shininess is one),
 // so a long-running process that sees many scenes would otherwise keep every build. The
 // least recently used goes first; a shade in flight holds its own reference.
 constexpr std::size_t kMaxPrograms = 64;

@@ -10,6 +10,7 @@
 #include <phongcl/detail/measure.hpp>
 #include <phongcl/tuning.hpp>
 
+#include "accuracy.h"
 #include "bands.hpp"
 #include "culling.hpp"
 #include "devices.hpp"
@@ -54,15 +55,19 @@ std::size_t padded_row_pixels(int width, const KernelSettings& settings) {
   return (std::size_t(width) + vector - 1) / vector * vector;
 }
 
-// The shininess shared by every material when it is a whole number the fast mode can
-// raise to by a multiplication chain, else 0.
-int shared_integer_shininess(const Scene& scene) {
+// Twice the shininess shared by every material when the mode raises to it by a
+// multiplication chain: a whole or half number from 1 to the mode's longest chain
+// (accuracy.h), else 0.
+int shared_shininess_halves(const Scene& scene, Mode mode) {
+  if (mode == Mode::reference) return 0;
   const float first = scene.materials.front().shininess;
   for (const Material& m : scene.materials) {
     if (m.shininess != first) return 0;
   }
-  constexpr float kLargestChain = 1024;  // n ulps of error at most: 6e-5 relative
-  return first >= 1 && first <= kLargestChain && first == std::floor(first) ? int(first) : 0;
+  const float longest =
+      mode == Mode::fast ? PHONGCL_FAST_LONGEST_CHAIN : PHONGCL_PRECISE_LONGEST_CHAIN;
+  const float halves = 2 * first;
+  return first >= 1 && first <= longest && halves == std::floor(halves) ? int(halves) : 0;
 }
 
 // PoCL's compiler lowers __builtin_reduce_or/and to a few instructions where its any()
@@ -124,11 +129,9 @@ KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene,
         return m.specular[0] > 0 || m.specular[1] > 0 || m.specular[2] > 0;
       });
   if (!any_specular) options += " -DNO_SPECULAR";
-  if (mode == Mode::fast) {
-    options += " -DFAST";
-    if (int n = shared_integer_shininess(scene))
-      options += " -DINTEGER_SHININESS=" + std::to_string(n);
-  }
+  if (mode == Mode::fast) options += " -DFAST";
+  if (int halves = shared_shininess_halves(scene, mode))
+    options += " -DSHININESS_HALVES=" + std::to_string(halves);
   if (aov) options += " -DWITH_AOV";
   // Each light type and factor only where the scene has it: a scene of point lights runs
   // the light loop it always ran.
@@ -179,7 +182,9 @@ struct PackedScene {
   std::vector<float> materials;
   std::vector<Light> kept_lights;  // those of non-zero intensity, in kernel order
   int intensity_exponent = 0;
-  double ambient_intensity[3] = {0, 0, 0};  // scaled like the lights
+  // Scaled like the lights: the sum of I_m per channel, then the largest I_m of any light
+  // and channel (the kernel's bound on a lobe's error before its light loop).
+  double ambient_intensity[4] = {0, 0, 0, 0};
 };
 
 PackedScene pack_scene(const Scene& scene) {
@@ -197,6 +202,7 @@ PackedScene pack_scene(const Scene& scene) {
       const double intensity = std::ldexp(double(light.intensity[c]), -packed.intensity_exponent);
       scaled[c] = static_cast<float>(intensity);
       packed.ambient_intensity[c] += intensity;
+      packed.ambient_intensity[3] = std::max(packed.ambient_intensity[3], intensity);
     }
     const bool directional = light.type == LightType::directional;
     const Vec3& where = directional ? light.direction : light.position;
@@ -534,8 +540,8 @@ void Context::Impl::upload(const cl::CommandQueue& queue, Job& job, const GBuffe
   if (mode == Mode::reference) {  // the kernel's `real`
     job.ambient = copy_to_device(packed.ambient_intensity, sizeof(packed.ambient_intensity));
   } else {
-    float ambient[3];
-    for (int c = 0; c < 3; ++c) ambient[c] = static_cast<float>(packed.ambient_intensity[c]);
+    float ambient[4];
+    for (int c = 0; c < 4; ++c) ambient[c] = static_cast<float>(packed.ambient_intensity[c]);
     job.ambient = copy_to_device(ambient, sizeof(ambient));
   }
   if (job.zero_copy) {  // the colour and AOV planes come first in image.planes
