@@ -131,6 +131,7 @@ std::string format(double value) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  phongcl::bench::run_with_passive_openmp_waits(argv);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
 

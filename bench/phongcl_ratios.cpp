@@ -72,6 +72,7 @@ std::string goal(const Case& c, Variant variant, double ratio, double error) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  phongcl::bench::run_with_passive_openmp_waits(argv);
   CLI::App app{"phongcl_ratios: whole-shade time of phongcl against Halide on the same inputs"};
   int repeat = 7;
   std::vector<std::string> case_names;

@@ -1,13 +1,22 @@
 #include "variants.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <phongcl/detail/measure.hpp>
 
 #include "baselines.hpp"
 
 namespace phongcl::bench {
+
+void run_with_passive_openmp_waits(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
+  setenv("OMP_WAIT_POLICY", "passive", 1);
+  execv("/proc/self/exe", argv);
+}
 
 const std::vector<Variant>& all_variants() {
   static const std::vector<Variant> variants = {

@@ -37,6 +37,13 @@ bool is_phongcl(Variant variant);  // reference, precise or fast
 // The range falloff is not counted: the benchmark's lights have no range.
 constexpr double flops_per_pixel_light = 45;
 
+// libgomp's threads spin for a while after each parallel region unless OMP_WAIT_POLICY
+// says otherwise, and on 2 cores that spinning takes the CPU from whichever variant is
+// timed next (at 128 x 128 it doubled Halide's and phongcl's times). Where the variable is
+// unset, re-executes the program with OMP_WAIT_POLICY=passive (libgomp reads it once, at
+// load); returns if it is set or the re-execution fails.
+void run_with_passive_openmp_waits(char** argv);
+
 // Spheres on a ground plane, `lights` lights, `size` x `size` pixels; one material, or
 // `materials` of different colours and shininess in bands across the scene.
 SceneAndGBuffer make_input(int size, int lights, float shininess, int materials = 1);

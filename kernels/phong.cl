@@ -608,6 +608,12 @@ HELPER realv specular_lobe(realv s, realv shininess) {
 }
 #endif
 
+// Whether the light loop forms the unit vector l towards the light: precise's s needs it,
+// and spot cones.
+#if !(defined(NO_SPECULAR) || defined(FAST)) || defined(SPOT_LIGHTS)
+#define FORMS_L
+#endif
+
 __kernel void shade(__global const float* restrict position_x,
                     __global const float* restrict position_y,
                     __global const float* restrict position_z,
@@ -833,47 +839,56 @@ __kernel void shade(__global const float* restrict position_x,
         vec3v to_light = {(realv)light_x - light_origin.x, (realv)light_y - light_origin.y,
                           (realv)light_z - light_origin.z};
         realv distance;
-#if defined(NO_SPECULAR) || defined(FAST)
-        // Only dot products with the unit vector l are needed (cos(theta_n), and l . v for
-        // fast's cos(theta_r)): n . (r_m - p) / |r_m - p|, without forming l (but for the
-        // spot cone).
+        // l = (r_m - p) / |r_m - p| from 1/|r_m - p|. Fast and the diffuse-only kernel need
+        // only its dot products (cos(theta_n), and fast's cos(theta_r) = l . r), formed
+        // straight from r_m - p; l itself only where it is needed.
         realv squared = dot3(to_light, to_light);
         realv inverse = inverse_sqrt(squared);
         distance = squared * inverse;
+#ifdef FORMS_L
+        vec3v l = {to_light.x * inverse, to_light.y * inverse, to_light.z * inverse};
+#endif
+#if defined(NO_SPECULAR) || defined(FAST)
         realv cos_normal = dot3(n, to_light) * inverse;
+#else
+        realv cos_normal = dot3(n, l);
+#endif
 #ifdef FAST
         realv cos_reflect = dot3(to_light, mirrored_view) * inverse;
 #endif
-#ifdef SPOT_LIGHTS
-        vec3v l = {to_light.x * inverse, to_light.y * inverse, to_light.z * inverse};
-#endif
+        // Two rare cases share one branch: squared lengths outside the safe range (rescaled
+        // as normalize_with_length does) and small cosines (accurate_cos).
         maskv safe = squared > SAFE_SQUARED_MIN & squared < SAFE_SQUARED_MAX;
-        if (!all_lanes(safe)) {
-          realv rescaled_distance;
-          vec3v rescaled = normalize_with_length(to_light, &rescaled_distance);
-          distance = select(rescaled_distance, distance, safe);
-          cos_normal = select(dot3(n, rescaled), cos_normal, safe);
-#ifdef FAST
-          cos_reflect = select(dot3(rescaled, mirrored_view), cos_reflect, safe);
-#endif
-#ifdef SPOT_LIGHTS
-          l.x = select(rescaled.x, l.x, safe);
-          l.y = select(rescaled.y, l.y, safe);
-          l.z = select(rescaled.z, l.z, safe);
-#endif
-        }
+#ifdef REAL_DOUBLE
+        maskv rare = !safe;
 #else
-        vec3v l = normalize_with_length(to_light, &distance);
-        realv cos_normal = dot3(n, l);
+        maskv rare = !safe | (fabs(cos_normal) < ACCURATE_COS_BELOW);
 #endif
+        if (any_lane(rare)) {
+          if (!all_lanes(safe)) {
+            realv rescaled_distance;
+            vec3v rescaled = normalize_with_length(to_light, &rescaled_distance);
+            distance = select(rescaled_distance, distance, safe);
+            cos_normal = select(dot3(n, rescaled), cos_normal, safe);
+#ifdef FAST
+            cos_reflect = select(dot3(rescaled, mirrored_view), cos_reflect, safe);
+#endif
+#ifdef FORMS_L
+            l.x = select(rescaled.x, l.x, safe);
+            l.y = select(rescaled.y, l.y, safe);
+            l.z = select(rescaled.z, l.z, safe);
+#endif
+          }
 #ifndef REAL_DOUBLE
-        if (any_lane(fabs(cos_normal) < ACCURATE_COS_BELOW)) {
-          cos_normal = select(cos_normal,
-                              accurate_cos(scaled_normal, light_x, light_y, light_z, light_origin,
-                                           distance),
-                              fabs(cos_normal) < ACCURATE_COS_BELOW);
-        }
+          maskv small_cos = fabs(cos_normal) < ACCURATE_COS_BELOW;
+          if (any_lane(small_cos)) {
+            cos_normal = select(cos_normal,
+                                accurate_cos(scaled_normal, light_x, light_y, light_z,
+                                             light_origin, distance),
+                                small_cos);
+          }
 #endif
+        }
         // A light at the pixel itself (distance 0) has a NaN direction: not lit either.
         maskv lit = cos_normal > 0;
 #if !defined(NO_SPECULAR) && !defined(SHININESS_HALVES)
