@@ -274,10 +274,13 @@ HELPER realv split_mantissa(realv x, realv* e) {
 }
 #endif
 
-#ifdef FAST
-// log2(x) for x in (0, 1]: x = m 2^e (split_mantissa) and log2(m) = t P(t), t = m - 1,
-// P a degree-6 fit with relative error below 1.2e-6. Subnormal x gives a value below
-// -126, which the lobe turns into 0 as it should.
+#ifndef REAL_DOUBLE
+// Fast mode's lobe, and both modes' limits before the light loop (PoCL's log2 and exp2 are
+// out-of-line calls there, a large share of a pixel's work where it has few lights).
+//
+// log2(x) for x > 0: x = m 2^e (split_mantissa) and log2(m) = t P(t), t = m - 1, P a
+// degree-6 fit with relative error below 1.2e-6. Subnormal x gives a value below -126,
+// which the lobe turns into 0 as it should; 0 gives -127.
 HELPER realv fast_log2(realv x) {
   realv e;
   realv m = split_mantissa(x, &e);
@@ -695,7 +698,6 @@ __kernel void shade(__global const float* restrict position_x,
     realv unused_length;
     vec3v n = normalize_with_length(raw_normal, &unused_length);
 #ifndef REAL_DOUBLE
-    const scaled_normal_t scaled_normal = scaled_normal_of(raw_normal);
 #endif
     vec3v to_observer = {(realv)observer_x - p.x, (realv)observer_y - p.y,
                          (realv)observer_z - p.z};
@@ -773,7 +775,15 @@ __kernel void shade(__global const float* restrict position_x,
 #endif
     }
     // cos(theta_r)^alpha > floor where cos(theta_r) > lobe_cos_limit, i.e. s < lobe_s_limit.
+#ifdef REAL_DOUBLE
     realv lobe_cos_limit = exp2(log2((realv)LOBE_FLOOR * ambient_over_specular) / shininess);
+#else
+    // Lowered by 1e-4, more than fast_log2's and fast_exp2's error, so that no lobe above the
+    // floor is skipped for it (one above 1, of a lobe that is never above the floor, is 1).
+    realv lobe_cos_limit =
+        (realv)(1 - 1e-4f) *
+        fast_exp2(fmin(fast_log2((realv)LOBE_FLOOR * ambient_over_specular) / shininess, (realv)0));
+#endif
 #ifdef SHININESS_HALVES
     // Below this base the lobe is under 2^-125 (and its chain would pass through slow
     // subnormals): such lobes count as outside it.
@@ -792,8 +802,9 @@ __kernel void shade(__global const float* restrict position_x,
     // with the scene's brightest light for peak, twice that bound within the budget in every
     // lane means that no light's lobe here can need the rescue, and the loop skips its test.
     realv peak_s = (realv)1 / fmax((realv)2 * shininess - 1, (realv)1);
-    realv peak_g = select(sqrt(peak_s) * exp2((shininess - 1) * log2((realv)1 - peak_s)), (realv)1,
-                          shininess <= 1);
+    realv peak_g =
+        select(sqrt(peak_s) * fast_exp2((shininess - 1) * fast_log2((realv)1 - peak_s)), (realv)1,
+               shininess <= 1);
     peak_g = select(peak_g, (realv)INFINITY, shininess < 1);
     const bool may_need_rescue =
         any_lane(lobe_lanes & ((realv)2 * shininess * (realv)3e-8f * peak_g *
@@ -883,8 +894,9 @@ __kernel void shade(__global const float* restrict position_x,
           maskv small_cos = fabs(cos_normal) < ACCURATE_COS_BELOW;
           if (any_lane(small_cos)) {
             cos_normal = select(cos_normal,
-                                accurate_cos(scaled_normal, light_x, light_y, light_z,
-                                             light_origin, distance),
+                                accurate_cos(scaled_normal_of(raw_normal_of(
+                                                 group, geometry, normal_x, normal_y, normal_z)),
+                                             light_x, light_y, light_z, light_origin, distance),
                                 small_cos);
           }
 #endif
