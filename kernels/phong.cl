@@ -617,6 +617,251 @@ HELPER realv specular_lobe(realv s, realv shininess) {
 #define FORMS_L
 #endif
 
+// What the light loop reads of a vector of pixels, set once before it.
+typedef struct {
+  vec3v p, n;           // positions and unit normals (harmless on background lanes)
+  vec3v mirrored_view;  // the view direction mirrored about the normal (see shade)
+  realv ka[3], kd[3], ks[3], shininess;
+  maskv lambertian_lobe;  // lanes whose lobe is 1 wherever lit (shininess 0)
+  realv lobe_limit;       // a lobe counts above this cos(theta_r) (fast), below this s (precise)
+#ifdef SHININESS_HALVES
+  realv chain_floor;  // the chain's argument is kept above this (no subnormal on the way)
+#endif
+#ifdef LOBE_RESCUE
+  realv specular_over_ambient;  // max_c ks_c / (ka_c sum I_c)
+  bool may_need_rescue;         // some light's lobe may need s again in double
+#endif
+  // What the rare paths read again: the G-buffer's normal, and the observer.
+  size_t group;
+  maskv geometry;
+  __global const float* normal_x;
+  __global const float* normal_y;
+  __global const float* normal_z;
+  float observer_x, observer_y, observer_z;
+} pixels_t;
+
+// One light as the light loop sees it.
+typedef struct {
+  real x, y, z;  // its position; a directional light's -direction
+  vec3v origin;  // where the vector to it starts: the pixels, or 0 for a directional light
+  real intensity[3];
+  real range;
+  int flags;
+} light_t;
+
+// light_of and towards_light fill their struct through a pointer: returning it by value,
+// their first version left an llvm.experimental.noalias.scope.decl in the kernel, which
+// Oclgrind cannot execute (scripts/oclgrind.sh).
+HELPER void light_of(__global const float* data, const pixels_t* pixels, light_t* light) {
+  *light = (light_t){data[0], data[1], data[2], pixels->p, {data[3], data[4], data[5]}, data[6],
+                     (int)data[7]};
+#ifdef DIRECTIONAL_LIGHTS
+  // A directional light is a light at -direction seen from the origin: l is
+  // -direction / |direction| at every pixel, and the distance is |direction|.
+  if (light->flags & PHONGCL_LIGHT_DIRECTIONAL) {
+    light->x = -light->x, light->y = -light->y, light->z = -light->z;
+    light->origin = (vec3v){(realv)0, (realv)0, (realv)0};
+  }
+#endif
+}
+
+// The unit vector l towards a light and what the loop takes of it.
+typedef struct {
+  realv distance;
+  realv cos_normal;  // cos(theta_n) = n . l
+#ifdef FAST
+  realv cos_reflect;  // cos(theta_r) = l . r
+#endif
+#ifdef FORMS_L
+  vec3v l;
+#endif
+} towards_light_t;
+
+// l = (r_m - p) / |r_m - p| from 1/|r_m - p|. Fast and the diffuse-only kernel need only
+// its dot products (cos(theta_n), and fast's cos(theta_r) = l . r), formed straight from
+// r_m - p; l itself only where it is needed.
+HELPER void towards_light(const pixels_t* pixels, const light_t* light,
+                          towards_light_t* result) {
+  const vec3v n = pixels->n;
+  const vec3v to_light = {(realv)light->x - light->origin.x, (realv)light->y - light->origin.y,
+                          (realv)light->z - light->origin.z};
+  towards_light_t towards;
+  realv squared = dot3(to_light, to_light);
+  realv inverse = inverse_sqrt(squared);
+  towards.distance = squared * inverse;
+#ifdef FORMS_L
+  towards.l = (vec3v){to_light.x * inverse, to_light.y * inverse, to_light.z * inverse};
+#endif
+#if defined(NO_SPECULAR) || defined(FAST)
+  towards.cos_normal = dot3(n, to_light) * inverse;
+#else
+  towards.cos_normal = dot3(n, towards.l);
+#endif
+#ifdef FAST
+  towards.cos_reflect = dot3(to_light, pixels->mirrored_view) * inverse;
+#endif
+  // Two rare cases share one branch: squared lengths outside the safe range (rescaled as
+  // normalize_with_length does) and small cosines (accurate_cos).
+  maskv safe = squared > SAFE_SQUARED_MIN & squared < SAFE_SQUARED_MAX;
+#ifdef REAL_DOUBLE
+  maskv rare = !safe;
+#else
+  maskv rare = !safe | (fabs(towards.cos_normal) < ACCURATE_COS_BELOW);
+#endif
+  if (any_lane(rare)) {
+    if (!all_lanes(safe)) {
+      realv rescaled_distance;
+      vec3v rescaled = normalize_with_length(to_light, &rescaled_distance);
+      towards.distance = select(rescaled_distance, towards.distance, safe);
+      towards.cos_normal = select(dot3(n, rescaled), towards.cos_normal, safe);
+#ifdef FAST
+      towards.cos_reflect = select(dot3(rescaled, pixels->mirrored_view), towards.cos_reflect, safe);
+#endif
+#ifdef FORMS_L
+      towards.l.x = select(rescaled.x, towards.l.x, safe);
+      towards.l.y = select(rescaled.y, towards.l.y, safe);
+      towards.l.z = select(rescaled.z, towards.l.z, safe);
+#endif
+    }
+#ifndef REAL_DOUBLE
+    maskv small_cos = fabs(towards.cos_normal) < ACCURATE_COS_BELOW;
+    if (any_lane(small_cos)) {
+      const vec3v raw_normal = raw_normal_of(pixels->group, pixels->geometry, pixels->normal_x,
+                                             pixels->normal_y, pixels->normal_z);
+      towards.cos_normal =
+          select(towards.cos_normal,
+                 accurate_cos(scaled_normal_of(raw_normal), light->x, light->y, light->z,
+                              light->origin, towards.distance),
+                 small_cos);
+    }
+#endif
+  }
+  *result = towards;
+}
+
+#ifndef NO_SPECULAR
+// The lobe max(cos(theta_r), 0)^alpha where it counts (lit lanes inside the lobe limit),
+// else 0; 1 on lit lanes of a Lambertian lobe.
+HELPER realv specular_of(const pixels_t* pixels, const light_t* light,
+                         const towards_light_t* towards, maskv lit) {
+  const realv shininess = pixels->shininess;
+#ifdef FAST
+  // Its rounding, amplified by alpha <= 1000, stays near 3e-4 of the lobe.
+  const realv lobe_argument = towards->cos_reflect;
+  const maskv in_lobe = lit & lobe_argument > pixels->lobe_limit;
+  const realv outside_lobe = 1;  // cos 1: a lobe of 1, no subnormal on the way
+#ifdef SHININESS_HALVES
+  const realv chain_argument = fmax(lobe_argument, pixels->chain_floor);
+#endif
+#else
+  // s = |l - r|^2 / 2 (see shade): the difference keeps s accurate near 0.
+  const vec3v l_minus_r = {towards->l.x - pixels->mirrored_view.x,
+                           towards->l.y - pixels->mirrored_view.y,
+                           towards->l.z - pixels->mirrored_view.z};
+  const realv s = (realv)0.5 * dot3(l_minus_r, l_minus_r);
+  const realv lobe_argument = s;
+  const maskv in_lobe = lit & s < pixels->lobe_limit;
+  const realv outside_lobe = 0;  // s 0: a lobe of 1, no subnormal on the way
+#ifdef SHININESS_HALVES
+  const realv chain_argument = fmin(lobe_argument, (realv)1 - pixels->chain_floor);
+#endif
+#endif
+#ifdef SHININESS_HALVES
+  // The shininess is n >= 1: no lane has a Lambertian lobe, and the chain is cheap enough to
+  // run without a branch, on every lane, its argument clamped to where it stays clear of
+  // subnormals (the same in the lobe); lanes outside the lobe are dropped below.
+  realv lobe = specular_lobe(chain_argument, shininess);
+  const realv specular = 0;
+#else
+  const realv specular = select((realv)0, (realv)1, lit & pixels->lambertian_lobe);
+  if (!any_lane(in_lobe)) return specular;
+  // Lanes outside the lobe get a harmless argument.
+  realv lobe = specular_lobe(select(outside_lobe, lobe_argument, in_lobe), shininess);
+#endif
+#ifdef LOBE_RESCUE
+  // The float lobe's error is about alpha 3e-8 sqrt(s) / (1 - s) of itself; where that times
+  // its share of the pixel (bounded by ks lobe I_m / (ka sum I)) could pass
+  // PHONGCL_PRECISE_LOBE_BUDGET, s is recomputed in double. Compared squared: no square root
+  // of s in the light loop (both sides are >= 0). Skipped where the bound before the loop
+  // rules it out for every light.
+  if (pixels->may_need_rescue) {
+    const real light_peak = fmax(light->intensity[0], fmax(light->intensity[1], light->intensity[2]));
+    realv error_scale =
+        shininess * (realv)3e-8f * lobe * light_peak * pixels->specular_over_ambient;
+    realv error_budget = (realv)PHONGCL_PRECISE_LOBE_BUDGET * ((realv)1 - s);
+    maskv needs_double = in_lobe & (error_scale * error_scale * s > error_budget * error_budget);
+    if (any_lane(needs_double)) {
+      realv exact_s = lobe_s_exact(
+          pixels->p, light->origin,
+          raw_normal_of(pixels->group, pixels->geometry, pixels->normal_x, pixels->normal_y,
+                        pixels->normal_z),
+          light->x, light->y, light->z, pixels->observer_x, pixels->observer_y,
+          pixels->observer_z);
+      lobe = select(lobe, specular_lobe(select(outside_lobe, exact_s, in_lobe), shininess),
+                    needs_double);
+    }
+  }
+#endif
+  return select(specular, lobe, in_lobe);
+}
+#endif
+
+#if defined(SPOT_LIGHTS) || defined(ATTENUATION)
+// What attenuation a and the spot cone's s (docs/model.md) multiply both terms by, for a
+// light that has either.
+HELPER realv shape_factor(const pixels_t* pixels, const light_t* light,
+                          const towards_light_t* towards, maskv lit, realv diffuse,
+                          realv specular, __global const float* shape,
+                          __global const real* ambient_intensity) {
+  realv factor = 1;
+#ifdef ATTENUATION
+  if (light->flags & PHONGCL_LIGHT_ATTENUATED) {  // 1 / (c + l d + q d^2)
+    factor = (realv)1 / fma(fma((realv)shape[8], towards->distance, (realv)shape[7]),
+                            towards->distance, (realv)shape[6]);
+  }
+#endif
+#ifdef SPOT_LIGHTS
+  if (light->flags & PHONGCL_LIGHT_SPOT) {
+    const cone_t cone = cone_of(shape);
+    realv t = cone_t_of(cone, towards->l);
+#ifndef REAL_DOUBLE
+    // In float, 1 - cd is off by up to about 5e-7 |axis + l| + 3e-7 (1 - cd), and t by scale
+    // times that: a relative error 2 dt / t of s. Where that, times the light's share of the
+    // pixel (its direct part over the pixel's ambient part, a lower bound of the pixel),
+    // could pass CONE_BUDGET, t is recomputed in float-float (cone_t_exact).
+    realv one_minus_cd = ((realv)cone.outer_hi + (realv)cone.outer_lo) - t / (realv)cone.scale;
+    realv dt = (realv)cone.scale * fma((realv)5e-7f, sqrt(fmax((realv)2 * one_minus_cd, (realv)0)),
+                                       (realv)3e-7f * fabs(one_minus_cd));
+    maskv in_band = lit & (t > -dt) & (t < (realv)1);
+    if (any_lane(in_band)) {
+      realv share = 0;
+      for (int c = 0; c < 3; ++c) {
+        realv direct = fma(pixels->kd[c], diffuse, pixels->ks[c] * specular) * factor *
+                       (realv)light->intensity[c];
+        share = fmax(share, direct / (pixels->ka[c] * ambient_intensity[c]));
+      }
+      maskv needs_exact = in_band & ((realv)2 * dt * share > (realv)CONE_BUDGET * t);
+      if (any_lane(needs_exact)) {
+        t = select(t, cone_t_exact(shape, light->x, light->y, light->z, pixels->p), needs_exact);
+      }
+    }
+#endif
+    t = clamp(t, (realv)0, (realv)1);
+    factor *= t * t;
+  }
+#endif
+  return factor;
+}
+#endif
+
+// A ranged light's falloff w^2 at distance d: w = clamp(1 - (d / range)^4, 0, 1).
+HELPER realv range_weight(realv distance, real range) {
+  realv q = distance / range;
+  realv q2 = q * q;
+  realv falloff = clamp((realv)1 - q2 * q2, (realv)0, (realv)1);
+  return falloff * falloff;
+}
+
 __kernel void shade(__global const float* restrict position_x,
                     __global const float* restrict position_y,
                     __global const float* restrict position_z,
@@ -697,8 +942,6 @@ __kernel void shade(__global const float* restrict position_x,
 
     realv unused_length;
     vec3v n = normalize_with_length(raw_normal, &unused_length);
-#ifndef REAL_DOUBLE
-#endif
     vec3v to_observer = {(realv)observer_x - p.x, (realv)observer_y - p.y,
                          (realv)observer_z - p.z};
     realv observer_distance;
@@ -813,6 +1056,40 @@ __kernel void shade(__global const float* restrict position_x,
 #endif
 #endif
 
+    pixels_t pixels;
+    pixels.p = p;
+    pixels.n = n;
+    pixels.mirrored_view = mirrored_view;
+    for (int c = 0; c < 3; ++c) {
+      pixels.ka[c] = ka[c];
+      pixels.kd[c] = kd[c];
+      pixels.ks[c] = ks[c];
+    }
+    pixels.shininess = shininess;
+    pixels.lambertian_lobe = lambertian_lobe;
+#ifndef NO_SPECULAR
+#ifdef FAST
+    pixels.lobe_limit = lobe_cos_limit;
+#else
+    pixels.lobe_limit = lobe_s_limit;
+#endif
+#ifdef SHININESS_HALVES
+    pixels.chain_floor = chain_floor;
+#endif
+#ifdef LOBE_RESCUE
+    pixels.specular_over_ambient = specular_over_ambient;
+    pixels.may_need_rescue = may_need_rescue;
+#endif
+#endif
+    pixels.group = group;
+    pixels.geometry = geometry;
+    pixels.normal_x = normal_x;
+    pixels.normal_y = normal_y;
+    pixels.normal_z = normal_z;
+    pixels.observer_x = observer_x;
+    pixels.observer_y = observer_y;
+    pixels.observer_z = observer_z;
+
     // Sums over lights of I_m * diffuse_m and I_m * specular_m, summed in blocks of
     // LIGHT_BLOCK lights so that the rounding error grows with the block length and
     // the block count, not with the light count.
@@ -831,226 +1108,49 @@ __kernel void shade(__global const float* restrict position_x,
       realv block_specular_r = 0, block_specular_g = 0, block_specular_b = 0;
       for (; entry < tile_end && tile_lights[entry] / LIGHT_BLOCK == block; ++entry) {
         const int light_index = tile_lights[entry];
-        __global const float* light = lights + light_index * LIGHT_STRIDE;
-#if defined(DIRECTIONAL_LIGHTS) || defined(SPOT_LIGHTS) || defined(ATTENUATION)
-        const int flags = (int)light[7];
-#endif
-#ifdef DIRECTIONAL_LIGHTS
-        // A directional light is a light at -direction seen from the origin: l is
-        // -direction / |direction| at every pixel, and `distance` is |direction|.
-        const bool directional = (flags & PHONGCL_LIGHT_DIRECTIONAL) != 0;
-        const real light_x = directional ? -light[0] : light[0];
-        const real light_y = directional ? -light[1] : light[1];
-        const real light_z = directional ? -light[2] : light[2];
-        const vec3v light_origin = directional ? (vec3v){(realv)0, (realv)0, (realv)0} : p;
-#else
-        const real light_x = light[0], light_y = light[1], light_z = light[2];
-        const vec3v light_origin = p;
-#endif
-        vec3v to_light = {(realv)light_x - light_origin.x, (realv)light_y - light_origin.y,
-                          (realv)light_z - light_origin.z};
-        realv distance;
-        // l = (r_m - p) / |r_m - p| from 1/|r_m - p|. Fast and the diffuse-only kernel need
-        // only its dot products (cos(theta_n), and fast's cos(theta_r) = l . r), formed
-        // straight from r_m - p; l itself only where it is needed.
-        realv squared = dot3(to_light, to_light);
-        realv inverse = inverse_sqrt(squared);
-        distance = squared * inverse;
-#ifdef FORMS_L
-        vec3v l = {to_light.x * inverse, to_light.y * inverse, to_light.z * inverse};
-#endif
-#if defined(NO_SPECULAR) || defined(FAST)
-        realv cos_normal = dot3(n, to_light) * inverse;
-#else
-        realv cos_normal = dot3(n, l);
-#endif
-#ifdef FAST
-        realv cos_reflect = dot3(to_light, mirrored_view) * inverse;
-#endif
-        // Two rare cases share one branch: squared lengths outside the safe range (rescaled
-        // as normalize_with_length does) and small cosines (accurate_cos).
-        maskv safe = squared > SAFE_SQUARED_MIN & squared < SAFE_SQUARED_MAX;
-#ifdef REAL_DOUBLE
-        maskv rare = !safe;
-#else
-        maskv rare = !safe | (fabs(cos_normal) < ACCURATE_COS_BELOW);
-#endif
-        if (any_lane(rare)) {
-          if (!all_lanes(safe)) {
-            realv rescaled_distance;
-            vec3v rescaled = normalize_with_length(to_light, &rescaled_distance);
-            distance = select(rescaled_distance, distance, safe);
-            cos_normal = select(dot3(n, rescaled), cos_normal, safe);
-#ifdef FAST
-            cos_reflect = select(dot3(rescaled, mirrored_view), cos_reflect, safe);
-#endif
-#ifdef FORMS_L
-            l.x = select(rescaled.x, l.x, safe);
-            l.y = select(rescaled.y, l.y, safe);
-            l.z = select(rescaled.z, l.z, safe);
-#endif
-          }
-#ifndef REAL_DOUBLE
-          maskv small_cos = fabs(cos_normal) < ACCURATE_COS_BELOW;
-          if (any_lane(small_cos)) {
-            cos_normal = select(cos_normal,
-                                accurate_cos(scaled_normal_of(raw_normal_of(
-                                                 group, geometry, normal_x, normal_y, normal_z)),
-                                             light_x, light_y, light_z, light_origin, distance),
-                                small_cos);
-          }
-#endif
-        }
+        light_t light;
+        light_of(lights + light_index * LIGHT_STRIDE, &pixels, &light);
+        towards_light_t towards;
+        towards_light(&pixels, &light, &towards);
         // A light at the pixel itself (distance 0) has a NaN direction: not lit either.
-        maskv lit = cos_normal > 0;
+        const maskv lit = towards.cos_normal > 0;
 #if !defined(NO_SPECULAR) && !defined(SHININESS_HALVES)
         // Worth a branch only when it saves an expensive lobe: a data-dependent branch
         // the CPU mispredicts costs about as much as a cheap lobe.
         if (!any_lane(lit)) continue;
 #endif
-
-        realv diffuse = select((realv)0, cos_normal, lit);
-
+        realv diffuse = select((realv)0, towards.cos_normal, lit);
 #ifdef NO_SPECULAR
-        const realv specular = 0;
-#else
-#ifdef FAST
-        // cos(theta_r) = l . r (above). Its rounding, amplified by alpha <= 1000, stays near
-        // 3e-4 of the lobe.
-        maskv in_lobe = lit & cos_reflect > lobe_cos_limit;
-        realv lobe_argument = cos_reflect;
-        const realv outside_lobe = 1;  // cos 1: a lobe of 1, no subnormal on the way
-#ifdef SHININESS_HALVES
-        const realv chain_argument = fmax(lobe_argument, chain_floor);
-#endif
-#else
-        // s = |l - r|^2 / 2 (above): the difference keeps s accurate near 0.
-        vec3v l_minus_r = {l.x - mirrored_view.x, l.y - mirrored_view.y, l.z - mirrored_view.z};
-        realv s = (realv)0.5 * dot3(l_minus_r, l_minus_r);
-        maskv in_lobe = lit & s < lobe_s_limit;
-        realv lobe_argument = s;
-        const realv outside_lobe = 0;  // s 0: a lobe of 1, no subnormal on the way
-#ifdef SHININESS_HALVES
-        const realv chain_argument = fmin(lobe_argument, (realv)1 - chain_floor);
-#endif
-#endif
-#ifdef SHININESS_HALVES
-        // The shininess is n >= 1: no lane has a Lambertian lobe, and the chain is cheap
-        // enough to run without a branch.
         realv specular = 0;
 #else
-        realv specular = select((realv)0, (realv)1, lit & lambertian_lobe);
-        if (any_lane(in_lobe))
+        realv specular = specular_of(&pixels, &light, &towards, lit);
 #endif
-        {
-#ifdef SHININESS_HALVES
-          // Every lane, its argument clamped to where the chain stays clear of subnormals
-          // (the same in the lobe); lanes outside it are dropped below.
-          realv lobe = specular_lobe(chain_argument, shininess);
-#else
-          // Lanes outside the lobe get a harmless argument.
-          realv lobe = specular_lobe(select(outside_lobe, lobe_argument, in_lobe), shininess);
-#endif
-#ifdef LOBE_RESCUE
-          // The float lobe's error is about alpha 3e-8 sqrt(s) / (1 - s) of itself; where
-          // that times its share of the pixel (bounded by ks lobe I_m / (ka sum I)) could
-          // pass PHONGCL_PRECISE_LOBE_BUDGET, s is recomputed in double. Compared squared:
-          // no square root of s in the light loop (both sides are >= 0). Skipped where the
-          // bound before the loop rules it out for every light.
-          if (may_need_rescue) {
-            const real light_peak = fmax(light[3], fmax(light[4], light[5]));
-            realv error_scale =
-                shininess * (realv)3e-8f * lobe * light_peak * specular_over_ambient;
-            realv error_budget = (realv)PHONGCL_PRECISE_LOBE_BUDGET * ((realv)1 - s);
-            maskv needs_double =
-                in_lobe & (error_scale * error_scale * s > error_budget * error_budget);
-            if (any_lane(needs_double)) {
-              realv exact_s = lobe_s_exact(p, light_origin,
-                                           raw_normal_of(group, geometry, normal_x, normal_y,
-                                                         normal_z),
-                                           light_x, light_y, light_z, observer_x, observer_y,
-                                           observer_z);
-              lobe = select(lobe, specular_lobe(select(outside_lobe, exact_s, in_lobe), shininess),
-                            needs_double);
-            }
-          }
-#endif
-          specular = select(specular, lobe, in_lobe);
-        }
-#endif
-
 #if defined(SPOT_LIGHTS) || defined(ATTENUATION)
-        // Attenuation a and the spot cone's s (docs/model.md) scale both terms; other
-        // lights skip them.
-        if (flags & (PHONGCL_LIGHT_SPOT | PHONGCL_LIGHT_ATTENUATED)) {
-          __global const float* shape = light_shapes + light_index * SHAPE_STRIDE;
-          realv factor = 1;
-#ifdef ATTENUATION
-          if (flags & PHONGCL_LIGHT_ATTENUATED) {  // 1 / (c + l d + q d^2)
-            factor = (realv)1 / fma(fma((realv)shape[8], distance, (realv)shape[7]), distance,
-                                    (realv)shape[6]);
-          }
-#endif
-#ifdef SPOT_LIGHTS
-          if (flags & PHONGCL_LIGHT_SPOT) {
-            const cone_t cone = cone_of(shape);
-            realv t = cone_t_of(cone, l);
-#ifndef REAL_DOUBLE
-            // In float, 1 - cd is off by up to about 5e-7 |axis + l| + 3e-7 (1 - cd), and t
-            // by scale times that: a relative error 2 dt / t of s. Where that, times the
-            // light's share of the pixel (its direct part over the pixel's ambient part, a
-            // lower bound of the pixel), could pass CONE_BUDGET, t is recomputed in
-            // float-float (cone_t_exact).
-            realv one_minus_cd = ((realv)cone.outer_hi + (realv)cone.outer_lo) - t / (realv)cone.scale;
-            realv dt = (realv)cone.scale * fma((realv)5e-7f, sqrt(fmax((realv)2 * one_minus_cd, (realv)0)),
-                                               (realv)3e-7f * fabs(one_minus_cd));
-            maskv in_band = lit & (t > -dt) & (t < (realv)1);
-            if (any_lane(in_band)) {
-              realv share = 0;
-              const real intensity[3] = {light[3], light[4], light[5]};
-              for (int c = 0; c < 3; ++c) {
-                realv direct = fma(kd[c], diffuse, ks[c] * specular) * factor * (realv)intensity[c];
-                share = fmax(share, direct / (ka[c] * ambient_intensity[c]));
-              }
-              maskv needs_exact = in_band & ((realv)2 * dt * share > (realv)CONE_BUDGET * t);
-              if (any_lane(needs_exact)) {
-                t = select(t, cone_t_exact(shape, light_x, light_y, light_z, p), needs_exact);
-              }
-            }
-#endif
-            t = clamp(t, (realv)0, (realv)1);
-            factor *= t * t;
-          }
-#endif
+        // Attenuation and the spot cone (docs/model.md) scale both terms; other lights skip
+        // them.
+        if (light.flags & (PHONGCL_LIGHT_SPOT | PHONGCL_LIGHT_ATTENUATED)) {
+          const realv factor =
+              shape_factor(&pixels, &light, &towards, lit, diffuse, specular,
+                           light_shapes + light_index * SHAPE_STRIDE, ambient_intensity);
           diffuse *= factor;
-#ifndef NO_SPECULAR
           specular *= factor;
-#endif
         }
 #endif
-
         // A ranged light's falloff w^2 (docs/model.md) scales both terms; unranged lights,
         // the common case, skip the multiplications.
-        const real range = light[6];
-        if (range > 0) {
-          realv q = distance / range;
-          realv q2 = q * q;
-          realv falloff = clamp((realv)1 - q2 * q2, (realv)0, (realv)1);
-          realv weight = falloff * falloff;
+        if (light.range > 0) {
+          const realv weight = range_weight(towards.distance, light.range);
           diffuse *= weight;
-#ifndef NO_SPECULAR
           specular *= weight;
-#endif
         }
 
-        const real intensity_r = light[3], intensity_g = light[4], intensity_b = light[5];
-        block_diffuse_r = fma(diffuse, (realv)intensity_r, block_diffuse_r);
-        block_diffuse_g = fma(diffuse, (realv)intensity_g, block_diffuse_g);
-        block_diffuse_b = fma(diffuse, (realv)intensity_b, block_diffuse_b);
+        block_diffuse_r = fma(diffuse, (realv)light.intensity[0], block_diffuse_r);
+        block_diffuse_g = fma(diffuse, (realv)light.intensity[1], block_diffuse_g);
+        block_diffuse_b = fma(diffuse, (realv)light.intensity[2], block_diffuse_b);
 #ifndef NO_SPECULAR
-        block_specular_r = fma(specular, (realv)intensity_r, block_specular_r);
-        block_specular_g = fma(specular, (realv)intensity_g, block_specular_g);
-        block_specular_b = fma(specular, (realv)intensity_b, block_specular_b);
+        block_specular_r = fma(specular, (realv)light.intensity[0], block_specular_r);
+        block_specular_g = fma(specular, (realv)light.intensity[1], block_specular_g);
+        block_specular_b = fma(specular, (realv)light.intensity[2], block_specular_b);
 #endif
       }
       diffuse_sum_r += block_diffuse_r;
