@@ -14,6 +14,7 @@
 //   -DLIGHT_BLOCK=n     lights summed per partial sum (bounds accumulation error);
 //                       default PHONGCL_LIGHT_BLOCK (kernels/layout.h)
 //   -DNO_SPECULAR       every material has ks = 0: no lobe is evaluated at all
+//   -DNO_MATERIAL_PLANE the G-buffer has no material plane (material_index unread)
 //   -DLANE_REDUCTIONS   any/all through __builtin_reduce_or/and (PoCL)
 //   -DRESCUE_IN_DOUBLE  precise mode on a device with cl_khr_fp64: the lobe's rescue
 //                       (lobe_s_exact) in double instead of float-float
@@ -900,7 +901,11 @@ __kernel void shade(__global const float* restrict position_x,
              LOAD_PLANE(position_z, group)};
   vec3v raw_normal = {LOAD_PLANE(normal_x, group), LOAD_PLANE(normal_y, group),
                       LOAD_PLANE(normal_z, group)};
+#ifdef NO_MATERIAL_PLANE
+  intv material = 0;  // the G-buffer has no material plane: every pixel has material 0
+#else
   intv material = CAT(vload, WIDTH)(group, material_index);
+#endif
 
   // Background: any non-finite component, a zero normal or a negative material.
   maskv geometry = isfinite(p.x) & isfinite(p.y) & isfinite(p.z) & isfinite(raw_normal.x) &

@@ -115,7 +115,7 @@ int colour_pass_kinds(const Scene& scene) {
                            [&](const PassKind& kind) { return any_pass_of_kind(scene, kind); }));
 }
 
-KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene,
+KernelConfig configure_kernel(Mode mode, bool aov, bool material_plane, const Scene& scene,
                               const std::vector<Light>& lights, const DeviceInfo& device,
                               const KernelSettings& settings) {
   KernelConfig config;
@@ -129,6 +129,7 @@ KernelConfig configure_kernel(Mode mode, bool aov, const Scene& scene,
         return m.specular[0] > 0 || m.specular[1] > 0 || m.specular[2] > 0;
       });
   if (!any_specular) options += " -DNO_SPECULAR";
+  if (!material_plane) options += " -DNO_MATERIAL_PLANE";
   if (mode == Mode::fast) options += " -DFAST";
   if (int halves = shared_shininess_halves(scene, mode))
     options += " -DSHININESS_HALVES=" + std::to_string(halves);
@@ -509,16 +510,17 @@ void Context::Impl::upload(const cl::CommandQueue& queue, Job& job, const GBuffe
   job.normal[1] = upload_plane(gbuffer.normal_y);
   job.normal[2] = upload_plane(gbuffer.normal_z);
 
-  if (job.zero_copy && !gbuffer.material.empty()) {
+  if (gbuffer.material.empty()) {
+    // The kernel reads no material plane (-DNO_MATERIAL_PLANE): a placeholder, and no fill
+    // command before every shade.
+    const int32_t unread = 0;
+    job.material = copy_to_device(&unread, sizeof unread);
+  } else if (job.zero_copy) {
     job.material = cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, plane_bytes,
                               const_cast<int32_t*>(gbuffer.material.data()));
   } else {
     job.material = cl::Buffer(context, CL_MEM_READ_ONLY, plane_bytes);  // int32 = float size
-    if (gbuffer.material.empty()) {
-      queue.enqueueFillBuffer(job.material, int32_t{0}, 0, plane_bytes);
-    } else {
-      upload_rows(job.material, gbuffer.material.data(), int32_t{-1});
-    }
+    upload_rows(job.material, gbuffer.material.data(), int32_t{-1});
   }
   job.tile_light_offsets =
       copy_to_device(job.tiles.offsets.data(), job.tiles.offsets.size() * sizeof(int32_t));
@@ -620,7 +622,8 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
     // in flight behind the exception.
     build(
         job,
-        configure_kernel(options.mode, options.aov, scene, packed.kept_lights, info, job.settings),
+        configure_kernel(options.mode, options.aov, !gbuffer.material.empty(), scene,
+                         packed.kept_lights, info, job.settings),
         stats);
     job.image = output_image(gbuffer, options.aov, job.light_count_aov ? &job.tiles : nullptr,
                              std::move(reuse));
