@@ -73,11 +73,12 @@ def main():
             continue
         points = list(read(path))
         variants = VARIANTS + sorted({p[0] for p in points} - set(VARIANTS))
-        for index, variant in enumerate(variants):
+        # A colour per variant present (ten before they repeat): counting absent variants too
+        # gave Halide's schedules the colours of phongcl's modes.
+        present = [v for v in variants if any(p[0] == v for p in points)]
+        for index, variant in enumerate(present):
             rows = [p for p in points if p[0] == variant]
-            if not rows:
-                continue
-            colour = f"C{index}"
+            colour = f"C{index % 10}"
             exact = [p for p in rows if p[2] <= 0]
             inexact = [p for p in rows if p[2] > 0]
             if inexact:
