@@ -34,5 +34,7 @@
 // chains only up to these shininesses, longer ones take log and exp.
 #define PHONGCL_PRECISE_LONGEST_CHAIN 32
 #define PHONGCL_FAST_LONGEST_CHAIN 1024
+// That share of the lobe for the longest chain `longest`.
+#define PHONGCL_CHAIN_SHARE(longest) (((longest) + 6) * 0x1p-24)
 
 #endif

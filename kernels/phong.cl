@@ -511,7 +511,7 @@ HELPER realv cone_t_exact(__global const float* shape, real light_x, real light_
 // count of halves, sqrt(x) = x / sqrt(x) from inverse_sqrt (where the hardware has its
 // estimate, a square root instruction takes several times longer): no more than halves / 2
 // roundings and the square root's few (accuracy.h). The caller passes only x whose power is
-// above 2^-125 (see lobe_cos_limit), so no product goes subnormal.
+// above 2^-125 (see chain_floor), so no product goes subnormal.
 HELPER realv power_of_halves(realv x, int halves) {
   realv power = (halves & 1) ? x * inverse_sqrt(x) : (realv)1;
   realv base = x;
@@ -594,8 +594,9 @@ HELPER realv exp_nonpositive(realv x) {
 }
 #endif
 
-// From s = 1 - cos >= 0, s < 1: computing s = |k - v|^2 / 2 keeps cos^alpha accurate near
-// cos = 1 at high shininess, where 1 - cos rounded in float would be off by alpha ulps.
+// From s = 1 - cos >= 0, s < 1: computing s = |l - r|^2 / 2 (specular_of) keeps cos^alpha
+// accurate near cos = 1 at high shininess, where 1 - cos rounded in float would be off by
+// alpha ulps.
 HELPER realv specular_lobe(realv s, realv shininess) {
 #ifdef SHININESS_HALVES
   // 1 - s = u + c exactly (see log_one_minus), and (u + c)^alpha = u^(alpha - 1) (u + alpha

@@ -23,10 +23,10 @@ double mode_error_bound(Mode mode) {
 
 // The kernel's shares of each bound (accuracy.h) leave room for the rest of its error.
 static_assert(PHONGCL_PRECISE_LOBE_FLOOR + PHONGCL_PRECISE_CONE_BUDGET +
-                  PHONGCL_PRECISE_LOBE_BUDGET + (PHONGCL_PRECISE_LONGEST_CHAIN + 6) * 0x1p-24 <
+                  PHONGCL_PRECISE_LOBE_BUDGET + PHONGCL_CHAIN_SHARE(PHONGCL_PRECISE_LONGEST_CHAIN) <
               PHONGCL_PRECISE_BOUND / 2);
 static_assert(PHONGCL_FAST_LOBE_FLOOR + PHONGCL_FAST_CONE_BUDGET +
-                  (PHONGCL_FAST_LONGEST_CHAIN + 6) * 0x1p-24 <
+                  PHONGCL_CHAIN_SHARE(PHONGCL_FAST_LONGEST_CHAIN) <
               PHONGCL_FAST_BOUND / 2);
 
 double float_ulp(double x) {
