@@ -110,6 +110,29 @@ TEST_F(Sequence, EveryOutputEqualsItsFrameRenderedAlone) {
   }
 }
 
+TEST_F(Sequence, ExrFramesAreWrittenInBandsAndLightCountFramesWhole) {
+  // Only frames with the light-count AOV (its tiles are the whole frame's) are held whole:
+  // the others reach frame_written without an image. Both equal their frames alone.
+  for (const bool light_count : {false, true}) {
+    SequenceOptions options = sequence(light_count ? "out/l_%04d.exr" : "out/o_%04d.exr");
+    options.shade.light_count_aov = light_count;
+    std::vector<std::size_t> planes;
+    options.frame_written = [&](int, const Image& image, const ShadeStats&) {
+      planes.push_back(image.planes.size());
+    };
+    DeviceGroup devices;
+    render_sequence(devices, options);
+    ASSERT_EQ(planes.size(), std::size_t(kFrames));
+    for (int frame = 1; frame <= kFrames; ++frame) {
+      EXPECT_EQ(planes[std::size_t(frame - 1)] > 0, light_count) << "frame " << frame;
+      const std::string single = frame_path(path("single/o_%04d.exr"), frame);
+      render_alone(options, frame, single);
+      EXPECT_EQ(file_bytes(frame_path(options.out_pattern, frame)), file_bytes(single))
+          << "frame " << frame << (light_count ? " (light-count AOV)" : "");
+    }
+  }
+}
+
 TEST_F(Sequence, OneSceneForEveryFrameAndEightBitOutputs) {
   SequenceOptions options = sequence("out/o_%02d.png");
   options.scene_pattern = frame_path(options.scene_pattern, 2);

@@ -82,6 +82,9 @@ constexpr int kExrBlockRows = 32;
 // strip by strip: about 16 MiB, a multiple of kExrBlockRows rows, 32 to 256 rows.
 int strip_rows(std::size_t width, std::size_t channels);
 
+// The file name's extension in lower case, with its dot (".exr"), or "" where it has none.
+std::string lower_extension(const std::string& path);
+
 // Throws Error naming `path` unless it names an .exr file in a directory that exists and
 // `compression` is one of "zip", "piz", "dwaa", "none".
 void check_exr_output(const std::string& path, const std::string& compression);

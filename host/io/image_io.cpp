@@ -24,12 +24,6 @@ namespace phongcl {
 
 namespace {
 
-std::string lower_extension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return ext;
-}
-
 void check_shape(const Image& image, const std::string& path) {
   if (image.width <= 0 || image.height <= 0 || image.channels.empty() ||
       image.planes.size() != detail::checked_multiply(image.channels.size(), image.pixel_count(),
@@ -94,6 +88,12 @@ void write_8bit(const Image& image, const std::string& path, float exposure) {
 }  // namespace
 
 namespace detail {
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
 
 std::unique_ptr<OIIO::ImageInput> open_image(const std::string& path, const Limits& limits,
                                              const std::string& format) {
@@ -335,7 +335,7 @@ void write_float_exr(const Image& image, const std::string& path, const std::str
 }  // namespace detail
 
 void save_image(const Image& image, const std::string& path, const SaveOptions& options) {
-  const std::string ext = lower_extension(path);
+  const std::string ext = detail::lower_extension(path);
   if (ext == ".exr") return detail::write_float_exr(image, path, options.compression);
   if (ext == ".png" || ext == ".jpg" || ext == ".jpeg") {
     return write_8bit(image, path, options.exposure);

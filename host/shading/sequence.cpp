@@ -5,6 +5,8 @@
 #include <phongcl/error.hpp>
 #include <phongcl/sequence.hpp>
 
+#include "image_file.hpp"
+
 namespace phongcl {
 namespace {
 
@@ -49,11 +51,6 @@ std::string unescape_percent(const std::string& text) {
 }
 
 // A frame's inputs; a G-buffer or scene without a frame number is loaded once and shared.
-struct FrameInput {
-  std::shared_ptr<const GBuffer> gbuffer;
-  std::shared_ptr<const Scene> scene;
-};
-
 class FrameLoader {
  public:
   explicit FrameLoader(const SequenceOptions& sequence)
@@ -61,24 +58,29 @@ class FrameLoader {
         scene_per_frame_(has_frame_number(sequence.scene_pattern)),
         gbuffer_per_frame_(has_frame_number(sequence.gbuffer_pattern)) {}
 
-  FrameInput load(int frame) {
-    const std::string gbuffer_path = frame_path(sequence_.gbuffer_pattern, frame);
+  bool gbuffer_per_frame() const { return gbuffer_per_frame_; }
+
+  std::shared_ptr<const Scene> scene(int frame) {
     if (!scene_ || scene_per_frame_) {
       scene_ = std::make_shared<const Scene>(
           load_scene(frame_path(sequence_.scene_pattern, frame), sequence_.limits));
     }
-    // Only the colour passes the scene names are read: a G-buffer read once is read again
-    // if a later frame's scene names one it does not hold.
-    const std::vector<std::string> passes = colour_passes_used(*scene_);
+    return scene_;
+  }
+
+  // Only the colour passes `scene` names are read: a G-buffer read once is read again if
+  // a later frame's scene names one it does not hold.
+  std::shared_ptr<const GBuffer> gbuffer(int frame, const Scene& scene) {
+    const std::vector<std::string> passes = colour_passes_used(scene);
     const bool passes_missing =
         gbuffer_ && std::any_of(passes.begin(), passes.end(), [&](const std::string& pass) {
           return gbuffer_->colour_passes.count(pass) == 0;
         });
     if (!gbuffer_ || gbuffer_per_frame_ || passes_missing) {
-      gbuffer_ =
-          std::make_shared<const GBuffer>(load_gbuffer(gbuffer_path, sequence_.limits, passes));
+      gbuffer_ = std::make_shared<const GBuffer>(
+          load_gbuffer(frame_path(sequence_.gbuffer_pattern, frame), sequence_.limits, passes));
     }
-    return {gbuffer_, scene_};
+    return gbuffer_;
   }
 
  private:
@@ -88,6 +90,98 @@ class FrameLoader {
   std::shared_ptr<const Scene> scene_;      // the latest loaded
   std::shared_ptr<const GBuffer> gbuffer_;  // the latest loaded
 };
+
+// Hands out the frames: first..last in order, or as next_frame says.
+class FrameOrder {
+ public:
+  explicit FrameOrder(const SequenceOptions& sequence)
+      : sequence_(sequence), counter_(sequence.first_frame) {}
+  int take() { return sequence_.next_frame ? sequence_.next_frame() : counter_++; }
+  bool in_range(int frame) const {
+    return frame >= sequence_.first_frame && frame <= sequence_.last_frame;
+  }
+
+ private:
+  const SequenceOptions& sequence_;
+  int counter_;
+};
+
+// EXR frames without the light-count AOV are written band by band (shade_to_exr): no
+// frame's image is ever whole in memory, nor a G-buffer that has a file per frame
+// (shade_file_to_exr reads its rows band by band). Each frame's scene is read while the
+// frame before is shaded; reading, shading and writing overlap within a frame.
+void render_in_bands(DeviceGroup& devices, const SequenceOptions& sequence, int frame_count) {
+  FrameLoader loader(sequence);
+  FrameOrder order(sequence);
+  int frame = order.take();
+  if (!order.in_range(frame)) return;
+  std::shared_ptr<const Scene> scene = loader.scene(frame);
+  for (int frames_done = 1;; ++frames_done) {
+    const int next = order.take();
+    std::future<std::shared_ptr<const Scene>> next_scene;
+    if (order.in_range(next))
+      next_scene = std::async(std::launch::async, &FrameLoader::scene, &loader, next);
+    const std::string out = frame_path(sequence.out_pattern, frame);
+    const ShadeStats stats =
+        loader.gbuffer_per_frame()
+            ? shade_file_to_exr(devices, frame_path(sequence.gbuffer_pattern, frame), *scene,
+                                sequence.shade, out, sequence.save, sequence.limits)
+            : shade_to_exr(devices, *loader.gbuffer(frame, *scene), *scene, sequence.shade, out,
+                           sequence.save);
+    if (sequence.frame_written) sequence.frame_written(frame, Image{}, stats);
+    if (sequence.progress) sequence.progress(frames_done, frame_count);
+    // A failed load of frame k+1 is reported after frame k is written.
+    if (!next_scene.valid()) break;
+    scene = next_scene.get();
+    frame = next;
+  }
+}
+
+// Other frames are shaded whole: loading frame k+1 and writing frame k-1 run while frame
+// k is shaded.
+void render_whole_frames(DeviceGroup& devices, const SequenceOptions& sequence, int frame_count) {
+  FrameLoader loader(sequence);
+  FrameOrder order(sequence);
+  struct FrameInput {
+    std::shared_ptr<const Scene> scene;
+    std::shared_ptr<const GBuffer> gbuffer;
+  };
+  auto load = [&loader](int frame) {
+    FrameInput input;
+    input.scene = loader.scene(frame);
+    input.gbuffer = loader.gbuffer(frame, *input.scene);
+    return input;
+  };
+  auto save = [&sequence](Image image, int frame, ShadeStats stats) {
+    save_image(image, frame_path(sequence.out_pattern, frame), sequence.save);
+    if (sequence.frame_written) sequence.frame_written(frame, image, stats);
+  };
+  int frame = order.take();
+  if (!order.in_range(frame)) return;
+  FrameInput current = load(frame);
+  std::future<void> previous_save;
+  int frames_done = 0;
+  for (;;) {
+    const int next = order.take();
+    std::future<FrameInput> next_load;
+    if (order.in_range(next)) next_load = std::async(std::launch::async, load, next);
+    Image image;
+    const ShadeStats frame_stats =
+        devices.shade(*current.gbuffer, *current.scene, sequence.shade, image);
+    if (previous_save.valid()) {
+      previous_save.get();
+      if (sequence.progress) sequence.progress(++frames_done, frame_count);
+    }
+    previous_save = std::async(std::launch::async, save, std::move(image), frame, frame_stats);
+    // A failed load of frame k+1 is reported after frame k is written (the future of
+    // previous_save waits in its destructor), as a frame-by-frame run would leave it.
+    if (!next_load.valid()) break;
+    current = next_load.get();
+    frame = next;
+  }
+  previous_save.get();
+  if (sequence.progress) sequence.progress(++frames_done, frame_count);
+}
 
 }  // namespace
 
@@ -128,41 +222,11 @@ void render_sequence(DeviceGroup& devices, const SequenceOptions& sequence) {
     throw Error("'" + sequence.out_pattern +
                 "': the output of several frames needs a frame number such as %04d");
   }
-  FrameLoader loader(sequence);
-  auto save = [&sequence](Image image, int frame, ShadeStats stats) {
-    save_image(image, frame_path(sequence.out_pattern, frame), sequence.save);
-    if (sequence.frame_written) sequence.frame_written(frame, image, stats);
-  };
-  // The frames in order, or as next_frame hands them out.
-  int counter = sequence.first_frame;
-  auto take = [&] { return sequence.next_frame ? sequence.next_frame() : counter++; };
-  auto in_range = [&](int f) { return f >= sequence.first_frame && f <= sequence.last_frame; };
-  int frame = take();
-  if (!in_range(frame)) return;
-  FrameInput current = loader.load(frame);
-  std::future<void> previous_save;
-  int frames_done = 0;
-  for (;;) {
-    const int next = take();
-    std::future<FrameInput> next_load;
-    if (in_range(next))
-      next_load = std::async(std::launch::async, &FrameLoader::load, &loader, next);
-    Image image;
-    const ShadeStats frame_stats =
-        devices.shade(*current.gbuffer, *current.scene, sequence.shade, image);
-    if (previous_save.valid()) {
-      previous_save.get();
-      if (sequence.progress) sequence.progress(++frames_done, frame_count);
-    }
-    previous_save = std::async(std::launch::async, save, std::move(image), frame, frame_stats);
-    // A failed load of frame k+1 is reported after frame k is written (the future of
-    // previous_save waits in its destructor), as a frame-by-frame run would leave it.
-    if (!next_load.valid()) break;
-    current = next_load.get();
-    frame = next;
+  if (detail::lower_extension(sequence.out_pattern) == ".exr" && !sequence.shade.light_count_aov) {
+    render_in_bands(devices, sequence, frame_count);
+  } else {
+    render_whole_frames(devices, sequence, frame_count);
   }
-  previous_save.get();
-  if (sequence.progress) sequence.progress(++frames_done, frame_count);
 }
 
 }  // namespace phongcl

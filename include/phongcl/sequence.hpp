@@ -20,9 +20,12 @@ PHONGCL_API bool has_frame_number(const std::string& pattern);
 PHONGCL_API std::pair<int, int> parse_frame_range(const std::string& text);
 
 // A numbered sequence of frames shaded with one set of devices: the programs are built
-// once, and loading frame k+1 and writing frame k-1 run while frame k is shaded. Every
-// output equals what load_gbuffer, load_scene, shade and save_image give for that frame
-// alone.
+// once. EXR outputs (without the light-count AOV) are written band by band as
+// shade_file_to_exr writes them, so that a sequence holds bands, not whole frames: a
+// G-buffer with a file per frame is read band by band too, one without a frame number is
+// loaded once and kept. Other outputs are shaded whole, frame k+1 loaded and frame k-1
+// written while frame k is shaded. Every output equals what load_gbuffer, load_scene,
+// shade and save_image give for that frame alone.
 struct SequenceOptions {
   std::string gbuffer_pattern;  // e.g. "in/g_%04d.exr"; without a number: one G-buffer
   std::string scene_pattern;    // e.g. "scenes/s_%04d.json"; without a number: one scene
@@ -34,8 +37,9 @@ struct SequenceOptions {
   Limits limits;
   // Called after each frame is written, with the frames written so far and the total.
   std::function<void(int frames_done, int frame_count)> progress;
-  // Called once per frame after its image is written, with the image and its statistics
-  // (the pairs and stages where `shade.collect_stats`), from the thread that saved it.
+  // Called once per frame after its image is written, with the image (empty for a frame
+  // written in bands) and its statistics (the pairs and stages where
+  // `shade.collect_stats`), from the thread that saved it.
   std::function<void(int frame, const Image& image, const ShadeStats& stats)> frame_written;
   // Where set, the frames are those it returns, one call per frame (from the calling
   // thread, while the frame before is shaded), until it returns one outside first..last:
