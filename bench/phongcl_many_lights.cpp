@@ -104,8 +104,10 @@ int main(int argc, char** argv) {
       const double per_pair =
           stats.seconds_kernel / double(std::max<std::uint64_t>(1, stats.pairs_evaluated));
       const double floor = std::sqrt(double(lights) / options.density);
-      std::printf("%10d %8.1f %10.3f %9.3f %9.3f %8d %14llu %12.3f %10.2g\n", lights, floor,
-                  phongcl::median(whole), stats.seconds_kernel, stats.seconds_cull, stats.tile_size,
+      const std::string tile =
+          std::to_string(stats.tile_size) + "x" + std::to_string(stats.tile_rows);
+      std::printf("%10d %8.1f %10.3f %9.3f %9.3f %8s %14llu %12.3f %10.2g\n", lights, floor,
+                  phongcl::median(whole), stats.seconds_kernel, stats.seconds_cull, tile.c_str(),
                   static_cast<unsigned long long>(stats.pairs_evaluated), per_pair * 1e9, error);
       rows.push_back({{"lights", lights},
                       {"floor_side", floor},
@@ -113,6 +115,7 @@ int main(int argc, char** argv) {
                       {"seconds_kernel", stats.seconds_kernel},
                       {"seconds_cull", stats.seconds_cull},
                       {"tile_size", stats.tile_size},
+                      {"tile_rows", stats.tile_rows},
                       {"pairs_evaluated", stats.pairs_evaluated},
                       {"pairs_total", stats.pairs_total},
                       {"ns_per_evaluated_pair", per_pair * 1e9},

@@ -129,7 +129,8 @@ nlohmann::json job_row(phongcl::Context& context, int lights, int size, const st
           {"seconds_save", save_s},
           {"seconds_whole", whole},
           {"pairs_evaluated", stats.pairs_evaluated},
-          {"tile_size", stats.tile_size}};
+          {"tile_size", stats.tile_size},
+          {"tile_rows", stats.tile_rows}};
 }
 
 }  // namespace

@@ -25,7 +25,7 @@
 //                       (colour passes) in the *_pass_r/g/b planes
 //
 // Pixels are laid out in rows padded to whole vectors (row_vectors vectors a row), so a
-// vector never straddles two rows, and each tile of 2^tile_shift x 2^tile_shift pixels
+// vector never straddles two rows, and each tile of 2^tile_shift x 2^tile_rows_shift pixels
 // has its own list of the lights that can reach it (host/shading/culling.cpp).
 
 #include "layout.h"
@@ -884,7 +884,7 @@ __kernel void shade(__global const float* restrict position_x,
                     __global const float* restrict light_shapes,  // spot and attenuation
                     __global const int* restrict tile_light_offsets,  // tiles + 1 entries
                     __global const int* restrict tile_lights,         // light indices
-                    int row_vectors, int tiles_x, int tile_shift,
+                    int row_vectors, int tiles_x, int tile_shift, int tile_rows_shift,
                     __global const float* restrict materials,
                     __global const real* restrict ambient_intensity,  // sum of I_m rgb, largest I_m
                     int intensity_exponent,  // intensities arrive divided by 2^this
@@ -896,7 +896,7 @@ __kernel void shade(__global const float* restrict position_x,
   if (group >= (size_t)(plane_stride / WIDTH)) return;
   const int row = (int)(group / row_vectors);
   const int column = (int)(group % row_vectors) * WIDTH;
-  const int tile = (row >> tile_shift) * tiles_x + (column >> tile_shift);
+  const int tile = (row >> tile_rows_shift) * tiles_x + (column >> tile_shift);
 
   vec3v p = {LOAD_PLANE(position_x, group), LOAD_PLANE(position_y, group),
              LOAD_PLANE(position_z, group)};

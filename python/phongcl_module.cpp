@@ -485,7 +485,9 @@ PYBIND11_MODULE(_phongcl, m) {
       .def_readonly("pairs_evaluated", &phongcl::ShadeStats::pairs_evaluated,
                     "Of those, the pairs left after light culling.")
       .def_readonly("tile_size", &phongcl::ShadeStats::tile_size,
-                    "Culling tiles' side in pixels; 0: not culled.")
+                    "Culling tiles' width in pixels; 0: not culled.")
+      .def_readonly("tile_rows", &phongcl::ShadeStats::tile_rows,
+                    "Culling tiles' height in rows (the fewest of any band's); 0: not culled.")
       .def_readonly("seconds_cull", &phongcl::ShadeStats::seconds_cull)
       .def_readonly("seconds_build", &phongcl::ShadeStats::seconds_build)
       .def_readonly("seconds_upload", &phongcl::ShadeStats::seconds_upload)

@@ -214,3 +214,44 @@ TEST(Culling, CulledImagesAreBitIdenticalToUnculledOnes) {
 
 }  // namespace
 }  // namespace phongcl::testing
+
+namespace phongcl::testing {
+namespace {
+
+// Lights whose range covers a few pixels (the million-light floor's scale, 0.1 units a
+// pixel) get tiles shorter than their 16 columns: far fewer pairs, the same bits.
+TEST(Culling, ShortRangesGetShorterTilesWithTheSameBits) {
+  LightFieldOptions options;
+  options.width = options.height = 128;
+  options.light_count = 3906;  // a floor of 12.5 units: 0.098 units a pixel
+  const SceneAndGBuffer field = make_light_field(options);
+  // The pairs the image needs: each pixel with the lights whose range reaches it.
+  std::uint64_t needed = 0;
+  const GBuffer& g = field.gbuffer;
+  for (std::size_t i = 0; i < g.pixel_count(); ++i) {
+    for (const Light& light : field.scene.lights) {
+      const double dx = double(light.position[0]) - g.position_x[i],
+                   dy = double(light.position[1]) - g.position_y[i],
+                   dz = double(light.position[2]) - g.position_z[i];
+      needed += dx * dx + dy * dy + dz * dz < double(light.range) * double(light.range) ? 1 : 0;
+    }
+  }
+  for (Mode mode : kAllModes) {
+    ShadeOptions culled, whole;
+    culled.mode = whole.mode = mode;
+    culled.culling = Culling::always;
+    culled.collect_stats = true;
+    whole.culling = Culling::never;
+    Image a;
+    const ShadeStats stats = shared_context().shade(field.gbuffer, field.scene, culled, a);
+    const Image b = shared_context().shade(field.gbuffer, field.scene, whole);
+    EXPECT_TRUE(a.planes == b.planes) << to_string(mode);
+    EXPECT_EQ(stats.tile_size, 16);
+    EXPECT_LT(stats.tile_rows, 16);
+    EXPECT_LT(stats.pairs_evaluated, 3 * needed)
+        << "tiles of 16x" << stats.tile_rows << ", " << needed << " pairs needed";
+  }
+}
+
+}  // namespace
+}  // namespace phongcl::testing

@@ -295,22 +295,27 @@ TEST_F(SequenceFrames, OneGBufferWhoseLaterFramesNameColourPassesTheEarlierOnesD
 }
 
 TEST_F(SequenceFrames, EachFrameReportsItsOwnStatistics) {
+  // EXR frames are written in bands, PNG frames whole: each path hands on its own.
   write_frames(3);
-  SequenceOptions sequence = numbered_frames(3);
-  sequence.shade.collect_stats = true;
-  std::vector<ShadeStats> reported(4);
-  sequence.frame_written = [&](int frame, const Image&, const ShadeStats& stats) {
-    reported.at(std::size_t(frame)) = stats;
-  };
-  DeviceGroup devices;
-  render_sequence(devices, sequence);
-  for (int frame = 1; frame <= 3; ++frame) {
-    const ShadeStats alone =
-        shade_stats(shared_context(), load_gbuffer(frame_path(sequence.gbuffer_pattern, frame)),
-                    load_scene(frame_path(sequence.scene_pattern, frame)), {});
-    EXPECT_GT(alone.pairs_evaluated, 0u);
-    EXPECT_EQ(reported[std::size_t(frame)].pairs_total, alone.pairs_total) << frame;
-    EXPECT_EQ(reported[std::size_t(frame)].pairs_evaluated, alone.pairs_evaluated) << frame;
+  for (const std::string out : {"out/o_%04d.exr", "out/o_%04d.png"}) {
+    SequenceOptions sequence = numbered_frames(3);
+    sequence.out_pattern = path(out);
+    sequence.shade.collect_stats = true;
+    std::vector<ShadeStats> reported(4);
+    sequence.frame_written = [&](int frame, const Image&, const ShadeStats& stats) {
+      reported.at(std::size_t(frame)) = stats;
+    };
+    DeviceGroup devices;
+    render_sequence(devices, sequence);
+    for (int frame = 1; frame <= 3; ++frame) {
+      const ShadeStats alone =
+          shade_stats(shared_context(), load_gbuffer(frame_path(sequence.gbuffer_pattern, frame)),
+                      load_scene(frame_path(sequence.scene_pattern, frame)), {});
+      EXPECT_GT(alone.pairs_evaluated, 0u);
+      EXPECT_EQ(reported[std::size_t(frame)].pairs_total, alone.pairs_total) << out << frame;
+      EXPECT_EQ(reported[std::size_t(frame)].pairs_evaluated, alone.pairs_evaluated)
+          << out << frame;
+    }
   }
 }
 

@@ -191,7 +191,7 @@ void print_stats(const phongcl::ShadeStats& stats, double seconds_load, double s
       stats.pairs_total > 0 ? 100.0 * double(stats.pairs_evaluated) / double(stats.pairs_total) : 0;
   const std::string tiles = stats.tile_size > 0
                                 ? "tiles of " + std::to_string(stats.tile_size) + "x" +
-                                      std::to_string(stats.tile_size) + " pixels"
+                                      std::to_string(stats.tile_rows) + " pixels"
                                 : "not culled (it would not pay)";
   const std::string bands =
       stats.bands > 0 ? ", in " + std::to_string(stats.bands) + " bands of rows" : "";

@@ -80,10 +80,22 @@ int rows_that_fit(int height, std::size_t row_pixels, std::size_t output_channel
   return int(std::max(step, rows / step * step));  // below one step: the shade refuses it
 }
 
+namespace {
+
+// Bands may cull with tiles of different heights: the shortest is reported.
+void add_band_tiles(ShadeStats& total, const ShadeStats& band) {
+  total.tile_size = band.tile_size;
+  if (band.tile_rows > 0 && (total.tile_rows == 0 || band.tile_rows < total.tile_rows)) {
+    total.tile_rows = band.tile_rows;
+  }
+}
+
+}  // namespace
+
 void add_sequential_band(ShadeStats& total, const ShadeStats& band) {
   total.pairs_total += band.pairs_total;
   total.pairs_evaluated += band.pairs_evaluated;
-  total.tile_size = band.tile_size;
+  add_band_tiles(total, band);
   total.seconds_cull += band.seconds_cull;
   total.seconds_build += band.seconds_build;
   total.seconds_upload += band.seconds_upload;
@@ -96,7 +108,7 @@ void add_sequential_band(ShadeStats& total, const ShadeStats& band) {
 void add_parallel_band(ShadeStats& total, const ShadeStats& band) {
   total.pairs_total += band.pairs_total;
   total.pairs_evaluated += band.pairs_evaluated;
-  total.tile_size = band.tile_size;
+  add_band_tiles(total, band);
   total.seconds_cull = std::max(total.seconds_cull, band.seconds_cull);
   total.seconds_build = std::max(total.seconds_build, band.seconds_build);
   total.seconds_upload = std::max(total.seconds_upload, band.seconds_upload);

@@ -575,6 +575,7 @@ void Context::Impl::bind_arguments(Job& job, const PackedScene& packed, const Sc
            static_cast<cl_int>(job.row_stride / std::size_t(job.settings.pixels_per_work_item)));
   k.setArg(kTilesX, cl_int{job.tiles.tiles_x});
   k.setArg(kTileShift, cl_int{job.tiles.tile_shift});
+  k.setArg(kTileRowsShift, cl_int{job.tiles.tile_rows_shift});
   k.setArg(kMaterials, job.materials);
   k.setArg(kAmbientIntensity, job.ambient);
   k.setArg(kIntensityExponent, cl_int{packed.intensity_exponent});
@@ -611,7 +612,9 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
     stats->pairs_total = job.tiles.pairs_total;
     stats->pairs_evaluated = job.tiles.pairs_evaluated;
     // 0: not culled, the whole image one tile (see Culling).
-    stats->tile_size = job.tiles.tiles_x * job.tiles.tiles_y > 1 ? 1 << job.tiles.tile_shift : 0;
+    const bool culled = job.tiles.tiles_x * job.tiles.tiles_y > 1;
+    stats->tile_size = culled ? 1 << job.tiles.tile_shift : 0;
+    stats->tile_rows = culled ? 1 << job.tiles.tile_rows_shift : 0;
     stats->seconds_cull =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - cull_start).count();
   }

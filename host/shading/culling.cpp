@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <numeric>
@@ -117,98 +118,120 @@ struct LaneBounds {
   Ints pixels = {};            // with geometry
 };
 
+// The bounds of rectangles of pixels, with one thread's scratch space.
+class BoundsScan {
+ public:
+  BoundsScan(const GBuffer& gbuffer, const std::vector<Material>& materials)
+      : gbuffer_(gbuffer),
+        materials_(materials),
+        per_pixel_materials_(materials.size() > 1 && !gbuffer.material.empty()),
+        seen_(materials.size(), 0) {}
+
+  // Pixels [x_begin, x_end) x [y_begin, y_end); with row_step > 1 only every
+  // row_step-th row (for estimates).
+  TileBounds operator()(int x_begin, int x_end, int y_begin, int y_end, int row_step = 1) {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    LaneBounds lanes;
+    tile_materials_.clear();
+    for (int y = y_begin; y < y_end; y += row_step) {
+      for (int x = x_begin; x < x_end; x += kLanes) {
+        const int n = std::min(kLanes, x_end - x);
+        const std::size_t i = std::size_t(y) * std::size_t(gbuffer_.width) + std::size_t(x);
+        const Floats p[3] = {load<Floats>(&gbuffer_.position_x[i], n, nan),
+                             load<Floats>(&gbuffer_.position_y[i], n, nan),
+                             load<Floats>(&gbuffer_.position_z[i], n, nan)};
+        const Floats normal[3] = {load<Floats>(&gbuffer_.normal_x[i], n, nan),
+                                  load<Floats>(&gbuffer_.normal_y[i], n, nan),
+                                  load<Floats>(&gbuffer_.normal_z[i], n, nan)};
+        // The kernel's background rule (is_background_pixel).
+        Ints geometry = is_finite(p[0]) & is_finite(p[1]) & is_finite(p[2]) & is_finite(normal[0]) &
+                        is_finite(normal[1]) & is_finite(normal[2]) &
+                        ((normal[0] != 0) | (normal[1] != 0) | (normal[2] != 0));
+        if (!gbuffer_.material.empty()) {
+          const Ints material = load<Ints>(&gbuffer_.material[i], n, std::int32_t{-1});
+          geometry &= material >= 0;
+          for (int lane = 0; per_pixel_materials_ && lane < n; ++lane) {
+            if (geometry[lane] && !seen_[std::size_t(material[lane])]) {
+              seen_[std::size_t(material[lane])] = 1;
+              tile_materials_.push_back(material[lane]);
+            }
+          }
+        }
+        for (int c = 0; c < 3; ++c) {
+          lanes.low[c] = min(lanes.low[c], select(geometry, p[c], inf));
+          lanes.high[c] = max(lanes.high[c], select(geometry, p[c], -inf));
+          lanes.normal_low[c] = min(lanes.normal_low[c], select(geometry, normal[c], inf));
+          lanes.normal_high[c] = max(lanes.normal_high[c], select(geometry, normal[c], -inf));
+        }
+        const Floats n_dot_p = normal[0] * p[0] + normal[1] * p[1] + normal[2] * p[2];
+        const Floats terms =
+            absolute(normal[0] * p[0]) + absolute(normal[1] * p[1]) + absolute(normal[2] * p[2]);
+        lanes.plane_offset = max(lanes.plane_offset, select(geometry, -n_dot_p, -inf));
+        lanes.plane_scale = max(lanes.plane_scale, select(geometry, terms, Floats{}));
+        lanes.pixels -= geometry;  // -1 per pixel with geometry
+      }
+    }
+    TileBounds b;
+    for (int lane = 0; lane < kLanes; ++lane) b.pixels += std::uint32_t(lanes.pixels[lane]);
+    if (b.pixels == 0) return b;
+    b.plane_scale = 0;
+    for (int lane = 0; lane < kLanes; ++lane) {
+      b.plane_offset = std::max(b.plane_offset, double(lanes.plane_offset[lane]));
+      b.plane_scale = std::max(b.plane_scale, double(lanes.plane_scale[lane]));
+    }
+    // N . p was rounded in float: at most 3 roundings of the sum of its terms' sizes.
+    b.plane_offset += 4e-7 * b.plane_scale;
+    for (int c = 0; c < 3; ++c) {
+      b.low[c] = b.normal_low[c] = std::numeric_limits<double>::infinity();
+      b.high[c] = b.normal_high[c] = -std::numeric_limits<double>::infinity();
+      for (int lane = 0; lane < kLanes; ++lane) {
+        b.low[c] = std::min(b.low[c], double(lanes.low[c][lane]));
+        b.high[c] = std::max(b.high[c], double(lanes.high[c][lane]));
+        b.normal_low[c] = std::min(b.normal_low[c], double(lanes.normal_low[c][lane]));
+        b.normal_high[c] = std::max(b.normal_high[c], double(lanes.normal_high[c][lane]));
+      }
+    }
+    if (!per_pixel_materials_) tile_materials_.push_back(0);
+    bool first = true;
+    for (std::int32_t index : tile_materials_) {
+      seen_[std::size_t(index)] = 0;
+      const Material& m = materials_[std::size_t(index)];
+      for (int c = 0; c < 3; ++c) {
+        const double ambient = m.ambient[c], direct = double(m.diffuse[c]) + m.specular[c];
+        b.ambient_low[c] = first ? ambient : std::min(b.ambient_low[c], ambient);
+        b.direct_high[c] = first ? direct : std::max(b.direct_high[c], direct);
+      }
+      first = false;
+    }
+    return b;
+  }
+
+ private:
+  const GBuffer& gbuffer_;
+  const std::vector<Material>& materials_;
+  const bool per_pixel_materials_;
+  std::vector<char> seen_;                    // materials met in the current rectangle
+  std::vector<std::int32_t> tile_materials_;  // ... in the order met
+};
+
 // Bounds of each tile's pixels; with row_step > 1 only of every row_step-th row (for
 // estimates).
 std::vector<TileBounds> tile_bounds(const GBuffer& gbuffer, const TileLights& tiles,
                                     const std::vector<Material>& materials, int row_step = 1) {
   std::vector<TileBounds> bounds(tiles.tile_count());
-  const bool per_pixel_materials = materials.size() > 1 && !gbuffer.material.empty();
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  const int side = 1 << tiles.tile_shift;
+  const int side = 1 << tiles.tile_shift, rows = 1 << tiles.tile_rows_shift;
   // Each thread takes whole rows of tiles, so no two write the same bounds.
-  parallel_ranges(std::size_t(tiles.tiles_y), [&](std::size_t first_tile_row,
-                                                  std::size_t end_tile_row) {
-    std::vector<char> seen(materials.size(), 0);  // materials met in the current tile
-    std::vector<std::int32_t> tile_materials;     // ... in the order met
-    for (int ty = int(first_tile_row); ty < int(end_tile_row); ++ty) {
-      for (int tx = 0; tx < tiles.tiles_x; ++tx) {
-        LaneBounds lanes;
-        tile_materials.clear();
-        const int x_end = std::min(gbuffer.width, (tx + 1) * side);
-        const int y_end = std::min(gbuffer.height, (ty + 1) * side);
-        for (int y = ty * side; y < y_end; y += row_step) {
-          for (int x = tx * side; x < x_end; x += kLanes) {
-            const int n = std::min(kLanes, x_end - x);
-            const std::size_t i = std::size_t(y) * std::size_t(gbuffer.width) + std::size_t(x);
-            const Floats p[3] = {load<Floats>(&gbuffer.position_x[i], n, nan),
-                                 load<Floats>(&gbuffer.position_y[i], n, nan),
-                                 load<Floats>(&gbuffer.position_z[i], n, nan)};
-            const Floats normal[3] = {load<Floats>(&gbuffer.normal_x[i], n, nan),
-                                      load<Floats>(&gbuffer.normal_y[i], n, nan),
-                                      load<Floats>(&gbuffer.normal_z[i], n, nan)};
-            // The kernel's background rule (is_background_pixel).
-            Ints geometry = is_finite(p[0]) & is_finite(p[1]) & is_finite(p[2]) &
-                            is_finite(normal[0]) & is_finite(normal[1]) & is_finite(normal[2]) &
-                            ((normal[0] != 0) | (normal[1] != 0) | (normal[2] != 0));
-            if (!gbuffer.material.empty()) {
-              const Ints material = load<Ints>(&gbuffer.material[i], n, std::int32_t{-1});
-              geometry &= material >= 0;
-              for (int lane = 0; per_pixel_materials && lane < n; ++lane) {
-                if (geometry[lane] && !seen[std::size_t(material[lane])]) {
-                  seen[std::size_t(material[lane])] = 1;
-                  tile_materials.push_back(material[lane]);
-                }
-              }
-            }
-            for (int c = 0; c < 3; ++c) {
-              lanes.low[c] = min(lanes.low[c], select(geometry, p[c], inf));
-              lanes.high[c] = max(lanes.high[c], select(geometry, p[c], -inf));
-              lanes.normal_low[c] = min(lanes.normal_low[c], select(geometry, normal[c], inf));
-              lanes.normal_high[c] = max(lanes.normal_high[c], select(geometry, normal[c], -inf));
-            }
-            const Floats n_dot_p = normal[0] * p[0] + normal[1] * p[1] + normal[2] * p[2];
-            const Floats terms = absolute(normal[0] * p[0]) + absolute(normal[1] * p[1]) +
-                                 absolute(normal[2] * p[2]);
-            lanes.plane_offset = max(lanes.plane_offset, select(geometry, -n_dot_p, -inf));
-            lanes.plane_scale = max(lanes.plane_scale, select(geometry, terms, Floats{}));
-            lanes.pixels -= geometry;  // -1 per pixel with geometry
-          }
-        }
-        TileBounds& b = bounds[std::size_t(ty) * std::size_t(tiles.tiles_x) + std::size_t(tx)];
-        for (int lane = 0; lane < kLanes; ++lane) b.pixels += std::uint32_t(lanes.pixels[lane]);
-        if (b.pixels == 0) continue;
-        b.plane_scale = 0;
-        for (int lane = 0; lane < kLanes; ++lane) {
-          b.plane_offset = std::max(b.plane_offset, double(lanes.plane_offset[lane]));
-          b.plane_scale = std::max(b.plane_scale, double(lanes.plane_scale[lane]));
-        }
-        // N . p was rounded in float: at most 3 roundings of the sum of its terms' sizes.
-        b.plane_offset += 4e-7 * b.plane_scale;
-        for (int c = 0; c < 3; ++c) {
-          b.low[c] = b.normal_low[c] = std::numeric_limits<double>::infinity();
-          b.high[c] = b.normal_high[c] = -std::numeric_limits<double>::infinity();
-          for (int lane = 0; lane < kLanes; ++lane) {
-            b.low[c] = std::min(b.low[c], double(lanes.low[c][lane]));
-            b.high[c] = std::max(b.high[c], double(lanes.high[c][lane]));
-            b.normal_low[c] = std::min(b.normal_low[c], double(lanes.normal_low[c][lane]));
-            b.normal_high[c] = std::max(b.normal_high[c], double(lanes.normal_high[c][lane]));
-          }
-        }
-        if (!per_pixel_materials) tile_materials.push_back(0);
-        bool first = true;
-        for (std::int32_t index : tile_materials) {
-          seen[std::size_t(index)] = 0;
-          const Material& m = materials[std::size_t(index)];
-          for (int c = 0; c < 3; ++c) {
-            const double ambient = m.ambient[c], direct = double(m.diffuse[c]) + m.specular[c];
-            b.ambient_low[c] = first ? ambient : std::min(b.ambient_low[c], ambient);
-            b.direct_high[c] = first ? direct : std::max(b.direct_high[c], direct);
-          }
-          first = false;
-        }
-      }
-    }
-  });
+  parallel_ranges(std::size_t(tiles.tiles_y),
+                  [&](std::size_t first_tile_row, std::size_t end_tile_row) {
+                    BoundsScan scan(gbuffer, materials);
+                    for (int ty = int(first_tile_row); ty < int(end_tile_row); ++ty) {
+                      for (int tx = 0; tx < tiles.tiles_x; ++tx) {
+                        bounds[std::size_t(ty) * std::size_t(tiles.tiles_x) + std::size_t(tx)] =
+                            scan(tx * side, std::min(gbuffer.width, (tx + 1) * side), ty * rows,
+                                 std::min(gbuffer.height, (ty + 1) * rows), row_step);
+                      }
+                    }
+                  });
   return bounds;
 }
 
@@ -383,7 +406,13 @@ class LightTree {
                         double(light.range) * (1 + kMargin),
                         m});
     }
-    if (!items_.empty()) build(0, int32_t(items_.size()));
+    // The halves of the top splits are built on threads of their own (disjoint ranges of
+    // items_, each into its own nodes), as many as there are hardware threads.
+    int parallel_depth = 0;
+    for (unsigned threads = std::thread::hardware_concurrency(); threads > 1; threads /= 2) {
+      ++parallel_depth;
+    }
+    if (!items_.empty()) build(0, int32_t(items_.size()), nodes_, parallel_depth);
     members_.reserve(items_.size());
     for (const Item& item : items_) members_.push_back(item.light);
     items_ = {};
@@ -425,9 +454,10 @@ class LightTree {
     int32_t light;
   };
 
-  int32_t build(int32_t begin, int32_t end) {
-    const int32_t index = int32_t(nodes_.size());
-    nodes_.emplace_back();
+  // Appends the subtree of items_[begin, end) to `nodes`; returns its root's index.
+  int32_t build(int32_t begin, int32_t end, std::vector<Node>& nodes, int parallel_depth) {
+    const int32_t index = int32_t(nodes.size());
+    nodes.emplace_back();
     Vec3d low, high, centre_low, centre_high;
     for (int c = 0; c < 3; ++c) {
       low[c] = centre_low[c] = std::numeric_limits<double>::infinity();
@@ -442,10 +472,10 @@ class LightTree {
         centre_high[c] = std::max(centre_high[c], double(item.position[c]));
       }
     }
-    nodes_[std::size_t(index)].low = low;
-    nodes_[std::size_t(index)].high = high;
-    nodes_[std::size_t(index)].begin = begin;
-    nodes_[std::size_t(index)].end = end;
+    nodes[std::size_t(index)].low = low;
+    nodes[std::size_t(index)].high = high;
+    nodes[std::size_t(index)].begin = begin;
+    nodes[std::size_t(index)].end = end;
     // Depth stays below 2 log2(lights): median splits halve every node.
     if (end - begin <= 8) return index;
     int axis = 0;
@@ -458,10 +488,28 @@ class LightTree {
                        return a.position[axis] < b.position[axis] ||
                               (a.position[axis] == b.position[axis] && a.light < b.light);
                      });
-    const int32_t left = build(begin, middle);
-    const int32_t right = build(middle, end);
-    nodes_[std::size_t(index)].left = left;
-    nodes_[std::size_t(index)].right = right;
+    // Below a few thousand lights a thread costs more than it saves.
+    if (parallel_depth > 0 && end - begin > 4096) {
+      std::vector<Node> right_nodes;
+      std::thread right_builder([&] { build(middle, end, right_nodes, parallel_depth - 1); });
+      nodes[std::size_t(index)].left = build(begin, middle, nodes, parallel_depth - 1);
+      right_builder.join();
+      // The right subtree's indices were its own vector's: they move up by what precedes it.
+      const int32_t offset = int32_t(nodes.size());
+      for (Node& node : right_nodes) {
+        if (node.left >= 0) {
+          node.left += offset;
+          node.right += offset;
+        }
+      }
+      nodes[std::size_t(index)].right = offset;
+      nodes.insert(nodes.end(), right_nodes.begin(), right_nodes.end());
+      return index;
+    }
+    const int32_t left = build(begin, middle, nodes, 0);
+    const int32_t right = build(middle, end, nodes, 0);
+    nodes[std::size_t(index)].left = left;
+    nodes[std::size_t(index)].right = right;
     return index;
   }
 
@@ -483,16 +531,24 @@ bool has_bounded_reach(const Light& light) {
 constexpr double kBoundsPerPixel = 3.2;
 constexpr double kTestPerTileLight = 6;
 constexpr double kUnlitPair = 0.2;
+// A pixel-light pair the kernel shades in full (a light in range), measured on the 2-core
+// AVX2 EPYC: 2.24 s for 659 M pairs of the million-light floor (docs/benchmarks.md).
+constexpr double kLitPair = 3.4;
+// One light's range tested against a group of a tile's rows (shorter tiles), measured
+// the same way: 0.16-0.20 s for the 11.3 M tests of 16 x 2 tiles there.
+constexpr double kReachTest = 15;
 // Rows of the image the estimate reads: one in this many.
 constexpr int kEstimateRowStep = 8;
 
-// The tiles of 2^shift x 2^shift pixels that cover the image (at least one), no lists yet.
-TileLights tile_grid(const GBuffer& gbuffer, int shift) {
+// The tiles of 2^shift x 2^rows_shift pixels (square by default) that cover the image (at
+// least one), no lists yet.
+TileLights tile_grid(const GBuffer& gbuffer, int shift, int rows_shift = -1) {
   TileLights grid;
   grid.tile_shift = shift;
-  const int side = 1 << shift;
+  grid.tile_rows_shift = rows_shift < 0 ? shift : rows_shift;
+  const int side = 1 << shift, rows = 1 << grid.tile_rows_shift;
   grid.tiles_x = std::max(1, (gbuffer.width + side - 1) / side);
-  grid.tiles_y = std::max(1, (gbuffer.height + side - 1) / side);
+  grid.tiles_y = std::max(1, (gbuffer.height + rows - 1) / rows);
   return grid;
 }
 
@@ -524,7 +580,7 @@ bool back_face_culling_pays(const GBuffer& gbuffer, const std::vector<Light>& li
 // largest allowed image in tile 0.
 TileLights one_tile(const GBuffer& gbuffer, std::size_t light_count, bool count_pairs) {
   TileLights tiles;
-  tiles.tile_shift = 30;
+  tiles.tile_shift = tiles.tile_rows_shift = 30;
   tiles.tiles_x = tiles.tiles_y = 1;
   tiles.lights.resize(light_count);
   std::iota(tiles.lights.begin(), tiles.lights.end(), 0);
@@ -537,6 +593,173 @@ TileLights one_tile(const GBuffer& gbuffer, std::size_t light_count, bool count_
     tiles.pairs_total = tiles.pairs_evaluated = pixels * light_count;
   }
   return tiles;
+}
+
+// Shorter tiles (docs/skipping.md). A light whose range is short against a 16 x 16 tile
+// reaches only some of its rows, yet the kernel shades the whole tile with it. Each
+// square tile's list (every test of may_reach made) can be filtered by range against the
+// bounds of its rows in groups of 2^r rows, halves first: a light that misses a half is
+// not tested in its quarters (a part's bounds lie within its whole's). The lists stay in
+// light order, so each pixel sums the same terms.
+
+// A light's reach for those tests, 16 bytes a light (a million lights' fit in a cache
+// better than their Light records): its position and range with the culling margin,
+// infinite for lights without a bounded reach.
+struct LightReach {
+  float position[3];
+  float reach;
+};
+
+std::vector<LightReach> light_reaches(const std::vector<Light>& lights) {
+  std::vector<LightReach> reaches(lights.size());
+  for (std::size_t m = 0; m < lights.size(); ++m) {
+    const Light& light = lights[m];
+    const bool bounded = light.type != LightType::directional && light.range > 0;
+    reaches[m] = {{light.position[0], light.position[1], light.position[2]},
+                  bounded ? float(double(light.range) * (1 + 2 * kMargin))
+                          : std::numeric_limits<float>::infinity()};
+  }
+  return reaches;
+}
+
+bool within_reach(const TileBounds& b, const LightReach& light) {
+  const Vec3d position{light.position[0], light.position[1], light.position[2]};
+  return distance_to_box(position, b.low, b.high) <= double(light.reach);
+}
+class RowGroups {
+ public:
+  static constexpr int kRowsShift = 4;  // of the square tiles refined: 16 rows
+  static constexpr int kRows = 1 << kRowsShift;
+
+  // The bounds of tile (tx, ty)'s rows in every grouping.
+  RowGroups(BoundsScan& scan, const GBuffer& gbuffer, int tx, int ty) {
+    const int x_begin = tx * kRows, x_end = std::min(gbuffer.width, x_begin + kRows);
+    const int y_begin = ty * kRows;
+    for (int row = 0; row < kRows && y_begin + row < gbuffer.height; ++row) {
+      group(0, row) = scan(x_begin, x_end, y_begin + row, y_begin + row + 1);
+    }
+    for (int r = 1; r <= kRowsShift; ++r) {
+      for (int i = 0; i < kRows >> r; ++i) {
+        merge_into(group(r, i), group(r - 1, 2 * i));
+        merge_into(group(r, i), group(r - 1, 2 * i + 1));
+      }
+    }
+  }
+
+  // Rows [i 2^r, (i + 1) 2^r) of the tile; r = kRowsShift is the whole tile.
+  TileBounds& group(int r, int i) { return groups_[std::size_t(2 * kRows - (2 * kRows >> r) + i)]; }
+
+  // Tests `light` against the groups of levels kRowsShift - 1 down to `lowest` (a group
+  // only where its whole may be reached) and calls tested(r, i, reaches) for each.
+  template <typename Tested>
+  void descend(const LightReach& light, int lowest, Tested tested) {
+    int stack[2 * kRowsShift + 2][2];
+    int depth = 0;
+    stack[depth][0] = kRowsShift;
+    stack[depth++][1] = 0;
+    while (depth > 0) {
+      const int r = stack[--depth][0], i = stack[depth][1];
+      for (int child = 2 * i + 1; child >= 2 * i; --child) {
+        TileBounds& part = group(r - 1, child);
+        if (part.pixels == 0) continue;
+        const bool in_reach = within_reach(part, light);
+        tested(r - 1, child, in_reach);
+        if (in_reach && r - 1 > lowest) {
+          stack[depth][0] = r - 1;
+          stack[depth++][1] = child;
+        }
+      }
+    }
+  }
+
+ private:
+  std::array<TileBounds, 2 * kRows - 1> groups_{};
+};
+
+// The rows shift of the tiles that costs least, judged on a sample of the square tiles
+// (one in up to 16, at least 512 where there are as many): the kernel's pairs against
+// the bounds pass and the tests that shorter tiles need.
+int cheapest_rows_shift(const GBuffer& gbuffer, const std::vector<LightReach>& reaches,
+                        const std::vector<Material>& materials, const TileLights& square,
+                        const std::vector<TileBounds>& bounds,
+                        const std::vector<std::vector<int32_t>>& lists) {
+  constexpr int kLevels = RowGroups::kRowsShift + 1;
+  std::array<double, kLevels> pairs{}, tested{}, entries{};  // per rows shift, over the sample
+  double pixels = 0;
+  BoundsScan scan(gbuffer, materials);
+  const std::size_t stride = std::clamp<std::size_t>(bounds.size() / 512, 1, 16);
+  for (std::size_t t = 0; t < bounds.size(); t += stride) {
+    if (bounds[t].pixels == 0 || lists[t].empty()) continue;
+    RowGroups groups(scan, gbuffer, int(t % std::size_t(square.tiles_x)),
+                     int(t / std::size_t(square.tiles_x)));
+    pixels += bounds[t].pixels;
+    pairs[RowGroups::kRowsShift] += double(bounds[t].pixels) * double(lists[t].size());
+    for (int32_t m : lists[t]) {
+      groups.descend(reaches[std::size_t(m)], 0, [&](int r, int i, bool in_reach) {
+        tested[std::size_t(r)] += 1;
+        if (in_reach) {
+          pairs[std::size_t(r)] += groups.group(r, i).pixels;
+          entries[std::size_t(r)] += 1;
+        }
+      });
+    }
+  }
+  // Tiles of 2^r rows need the tests of every level from kRowsShift - 1 down to r.
+  std::array<double, kLevels> tests{};
+  for (int r = RowGroups::kRowsShift - 1; r >= 0; --r) {
+    tests[std::size_t(r)] = tests[std::size_t(r + 1)] + tested[std::size_t(r)];
+  }
+  int best = RowGroups::kRowsShift;
+  double best_cost = pairs[std::size_t(best)] * kLitPair;
+  for (int r = RowGroups::kRowsShift - 1; r >= 0; --r) {
+    // The lists must stay within their limit (with room for the sample's error).
+    if (entries[std::size_t(r)] * double(stride) > double(kMaxListEntries) / 2) break;
+    const double cost = pairs[std::size_t(r)] * kLitPair + pixels * kBoundsPerPixel +
+                        tests[std::size_t(r)] * kReachTest;
+    if (cost < best_cost) {
+      best = r;
+      best_cost = cost;
+    }
+  }
+  return best;
+}
+
+// The tiles of 2^rows_shift rows (below the square tiles' 16): each square tile's list
+// filtered for each of its row groups. Returns the new grid; `lists` and `pixels` (the
+// pixels with geometry of each tile) become its.
+TileLights shorter_tiles(const GBuffer& gbuffer, const std::vector<LightReach>& reaches,
+                         const std::vector<Material>& materials, const TileLights& square,
+                         int rows_shift, std::vector<std::vector<int32_t>>& lists,
+                         std::vector<std::uint32_t>& pixels) {
+  TileLights shorter = tile_grid(gbuffer, square.tile_shift, rows_shift);
+  std::vector<std::vector<int32_t>> shorter_lists(shorter.tile_count());
+  std::vector<std::uint32_t> shorter_pixels(shorter.tile_count(), 0);
+  const int groups_per_tile = RowGroups::kRows >> rows_shift;
+  parallel_ranges(lists.size(), [&](std::size_t begin, std::size_t end) {
+    BoundsScan scan(gbuffer, materials);
+    for (std::size_t t = begin; t < end; ++t) {
+      if (pixels[t] == 0) continue;
+      const std::size_t tx = t % std::size_t(square.tiles_x), ty = t / std::size_t(square.tiles_x);
+      RowGroups groups(scan, gbuffer, int(tx), int(ty));
+      auto index = [&](int i) {
+        return (ty * std::size_t(groups_per_tile) + std::size_t(i)) * std::size_t(shorter.tiles_x) +
+               tx;
+      };
+      for (int i = 0; i < groups_per_tile; ++i) {
+        if (groups.group(rows_shift, i).pixels > 0) {
+          shorter_pixels[index(i)] = groups.group(rows_shift, i).pixels;
+        }
+      }
+      for (int32_t m : lists[t]) {
+        groups.descend(reaches[std::size_t(m)], rows_shift, [&](int r, int i, bool in_reach) {
+          if (in_reach && r == rows_shift) shorter_lists[index(i)].push_back(m);
+        });
+      }
+    }
+  });
+  lists = std::move(shorter_lists);
+  pixels = std::move(shorter_pixels);
+  return shorter;
 }
 
 }  // namespace
@@ -640,16 +863,33 @@ TileLights build_tile_lights(const GBuffer& gbuffer, const std::vector<Light>& l
       lists[t] = tile_list(bounds[t], tile_candidates, lights, tolerance, ambient_total);
     }
   });
-  tiles.offsets.reserve(bounds.size() + 1);
-  tiles.offsets.push_back(0);
+  std::vector<std::uint32_t> pixels(bounds.size());
+  std::uint64_t pixels_total = 0, pairs = 0;
   for (std::size_t t = 0; t < bounds.size(); ++t) {
+    pixels[t] = bounds[t].pixels;
+    pixels_total += bounds[t].pixels;
+    pairs += std::uint64_t(bounds[t].pixels) * lists[t].size();
+  }
+  // Shorter tiles where the lights' ranges are short against the square ones and that
+  // pays; not judged where the pairs cost the kernel less than a few bounds passes.
+  if (!bounded.empty() && tiles.tile_shift == RowGroups::kRowsShift &&
+      double(pairs) * kLitPair > 20 * double(pixels_total) * kBoundsPerPixel) {
+    const std::vector<LightReach> reaches = light_reaches(lights);
+    const int rows_shift = cheapest_rows_shift(gbuffer, reaches, materials, tiles, bounds, lists);
+    if (rows_shift < tiles.tile_rows_shift) {
+      tiles = shorter_tiles(gbuffer, reaches, materials, tiles, rows_shift, lists, pixels);
+    }
+  }
+  tiles.offsets.reserve(lists.size() + 1);
+  tiles.offsets.push_back(0);
+  for (std::size_t t = 0; t < lists.size(); ++t) {
     tiles.lights.insert(tiles.lights.end(), lists[t].begin(), lists[t].end());
     if (tiles.lights.size() > std::size_t(std::numeric_limits<int32_t>::max())) {
       throw Error("light culling: too many tile-light pairs");
     }
     tiles.offsets.push_back(int32_t(tiles.lights.size()));
-    tiles.pairs_total += std::uint64_t(bounds[t].pixels) * lights.size();
-    tiles.pairs_evaluated += std::uint64_t(bounds[t].pixels) * lists[t].size();
+    tiles.pairs_total += std::uint64_t(pixels[t]) * lights.size();
+    tiles.pairs_evaluated += std::uint64_t(pixels[t]) * lists[t].size();
   }
   return tiles;
 }

@@ -14,14 +14,15 @@
 namespace phongcl {
 
 struct TileLights {
-  int tile_shift = 4;  // tiles of 2^tile_shift x 2^tile_shift pixels
+  int tile_shift = 4;       // tiles of 2^tile_shift columns ...
+  int tile_rows_shift = 4;  // ... by 2^tile_rows_shift rows
   int tiles_x = 0, tiles_y = 0;
   std::vector<int32_t> offsets;       // tiles_x * tiles_y + 1: tile t owns lights[offsets[t] ..]
   std::vector<int32_t> lights;        // indices into the lights given to build_tile_lights
   std::uint64_t pairs_total = 0;      // pixels with geometry x lights
   std::uint64_t pairs_evaluated = 0;  // pixels with geometry x lights of their tile
 
-  int32_t tile_of(int x, int y) const { return (y >> tile_shift) * tiles_x + (x >> tile_shift); }
+  int32_t tile_of(int x, int y) const { return (y >> tile_rows_shift) * tiles_x + (x >> tile_shift); }
   std::uint64_t tile_count() const { return std::uint64_t(tiles_x) * std::uint64_t(tiles_y); }
   int32_t count(int32_t tile) const { return offsets[tile + 1] - offsets[tile]; }
 };

@@ -135,7 +135,8 @@ struct Limits {
 struct ShadeStats {
   std::uint64_t pairs_total = 0;      // pixels with geometry x lights of non-zero intensity
   std::uint64_t pairs_evaluated = 0;  // of those, the pairs left after light culling
-  int tile_size = 0;             // culling tiles are tile_size x tile_size pixels; 0: not culled
+  int tile_size = 0;             // culling tiles are tile_size pixels wide; 0: not culled
+  int tile_rows = 0;             // ... and tile_rows high (the fewest of any band's)
   double seconds_cull = 0;       // building the per-tile light lists (host)
   double seconds_build = 0;      // finding the program, building it on first use
   double seconds_upload = 0;     // G-buffer and scene to the device

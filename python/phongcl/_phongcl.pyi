@@ -24,6 +24,7 @@ class ShadeStats:
     pairs_total: int
     pairs_evaluated: int
     tile_size: int
+    tile_rows: int
     seconds_cull: float
     seconds_build: float
     seconds_upload: float
