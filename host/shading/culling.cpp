@@ -677,7 +677,7 @@ class RowGroups {
 };
 
 // The rows shift of the tiles that costs least, judged on a sample of the square tiles
-// (one in up to 16, at least 512 where there are as many): the kernel's pairs against
+// (one in up to 64, at least 256 where there are as many): the kernel's pairs against
 // the bounds pass and the tests that shorter tiles need.
 int cheapest_rows_shift(const GBuffer& gbuffer, const std::vector<LightReach>& reaches,
                         const std::vector<Material>& materials, const TileLights& square,
@@ -687,7 +687,7 @@ int cheapest_rows_shift(const GBuffer& gbuffer, const std::vector<LightReach>& r
   std::array<double, kLevels> pairs{}, tested{}, entries{};  // per rows shift, over the sample
   double pixels = 0;
   BoundsScan scan(gbuffer, materials);
-  const std::size_t stride = std::clamp<std::size_t>(bounds.size() / 512, 1, 16);
+  const std::size_t stride = std::clamp<std::size_t>(bounds.size() / 256, 1, 64);
   for (std::size_t t = 0; t < bounds.size(); t += stride) {
     if (bounds[t].pixels == 0 || lists[t].empty()) continue;
     RowGroups groups(scan, gbuffer, int(t % std::size_t(square.tiles_x)),
