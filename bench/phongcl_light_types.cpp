@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "json_table.hpp"
+
 namespace {
 
 struct Row {
@@ -53,6 +55,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
+    phongcl::bench::prepare_json_table(out);
     phongcl::Context context;
     using phongcl::LightType;
     struct Kind {
@@ -128,14 +131,10 @@ int main(int argc, char** argv) {
                        {"kernel_over_point", kernel / point_kernel},
                        {"max_rel_error", row.max_rel_error}});
     }
-    std::ofstream file(out);
-    file << nlohmann::json{{"size", size},
-                           {"lights", lights},
-                           {"device", context.device().name},
-                           {"rows", table}}
-                .dump(2)
-         << "\n";
-    if (!file) throw phongcl::Error(out + ": cannot write the JSON table");
+    phongcl::bench::write_json_table(out, nlohmann::json{{"size", size},
+                                                         {"lights", lights},
+                                                         {"device", context.device().name},
+                                                         {"rows", table}});
   } catch (const std::exception& error) {
     std::cerr << "phongcl_light_types: " << error.what() << "\n";
     return 1;

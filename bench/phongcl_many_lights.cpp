@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "json_table.hpp"
 #include "reference_model.hpp"
 
 namespace {
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "JSON output file");
   CLI11_PARSE(app, argc, argv);
   try {
+    phongcl::bench::prepare_json_table(out);
     phongcl::Context context;
     nlohmann::json rows = nlohmann::json::array();
     std::printf("%dx%d, precise, ranged lights of 25 per unit area, device %s\n", size, size,
@@ -122,11 +124,8 @@ int main(int argc, char** argv) {
                       {"max_rel_error_sampled", error},
                       {"samples", samples}});
     }
-    std::ofstream file(out);
-    file << nlohmann::json{{"size", size}, {"device", context.device().name}, {"rows", rows}}.dump(
-                2)
-         << "\n";
-    if (!file) throw phongcl::Error(out + ": cannot write the JSON table");
+    phongcl::bench::write_json_table(
+        out, nlohmann::json{{"size", size}, {"device", context.device().name}, {"rows", rows}});
   } catch (const std::exception& error) {
     std::cerr << "phongcl_many_lights: " << error.what() << "\n";
     return 1;

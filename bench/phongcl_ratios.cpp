@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "fma_peak.hpp"
+#include "json_table.hpp"
 #include "progress.hpp"
 #include "variants.hpp"
 
@@ -107,6 +108,7 @@ int main(int argc, char** argv) {
   }
 
   try {
+    phongcl::bench::prepare_json_table(out);
 #ifdef PHONGCL_HAVE_HALIDE
     const std::vector<std::string> halide_schedule_names = phongcl::bench::halide_schedules();
 #else
@@ -227,9 +229,7 @@ int main(int argc, char** argv) {
                                  {"fma_peak_gflops", peak.gflops},
                                  {"flops_per_pixel_light", phongcl::bench::flops_per_pixel_light},
                                  {"rows", json_rows}};
-    std::ofstream file(out);
-    file << json.dump(2) << "\n";
-    if (!file) throw phongcl::Error(out + ": cannot write the JSON table");
+    phongcl::bench::write_json_table(out, json);
   } catch (const std::exception& error) {
     std::cerr << "phongcl_ratios: " << error.what() << "\n";
     return 1;

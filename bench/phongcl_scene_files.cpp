@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "json_table.hpp"
+
 namespace {
 
 double seconds_of_cpu() {
@@ -153,6 +155,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "JSON output file");
   CLI11_PARSE(app, argc, argv);
   try {
+    phongcl::bench::prepare_json_table(out);
     std::filesystem::create_directories(dir);
     nlohmann::json scene_rows = nlohmann::json::array(), job_rows = nlohmann::json::array();
     std::printf("scene files, one thread (CPU s: the process's CPU time)\n");
@@ -169,14 +172,10 @@ int main(int argc, char** argv) {
     for (int lights : job_lights) {
       if (lights > 0) job_rows.push_back(job_row(context, lights, size, dir));
     }
-    std::ofstream file(out);
-    file << nlohmann::json{{"device", context.device().name},
-                           {"size", size},
-                           {"scene_files", scene_rows},
-                           {"whole_job", job_rows}}
-                .dump(2)
-         << "\n";
-    if (!file) throw phongcl::Error(out + ": cannot write the JSON table");
+    phongcl::bench::write_json_table(out, nlohmann::json{{"device", context.device().name},
+                                                         {"size", size},
+                                                         {"scene_files", scene_rows},
+                                                         {"whole_job", job_rows}});
   } catch (const std::exception& error) {
     std::cerr << "phongcl_scene_files: " << error.what() << "\n";
     return 1;

@@ -17,6 +17,7 @@
 #include <phongcl/detail/measure.hpp>
 
 #include "baselines.hpp"
+#include "json_table.hpp"
 #include "variants.hpp"
 
 namespace {
@@ -106,6 +107,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
+    phongcl::bench::prepare_json_table(out);
     phongcl::Context context;
     nlohmann::json rows = nlohmann::json::array();
     auto add_row = [&](const std::string& name, const Timing& t, double compared_seconds,
@@ -211,11 +213,8 @@ int main(int argc, char** argv) {
               phongcl::compare_images(t.image, spot_reference).max_relative,
               phongcl::compare_images(t.image, spot_brute).max_relative);
     }
-    std::ofstream file(out);
-    file << nlohmann::json{{"size", size}, {"device", context.device().name}, {"rows", rows}}.dump(
-                2)
-         << "\n";
-    if (!file) throw phongcl::Error(out + ": cannot write the JSON table");
+    phongcl::bench::write_json_table(
+        out, nlohmann::json{{"size", size}, {"device", context.device().name}, {"rows", rows}});
   } catch (const std::exception& error) {
     std::cerr << "phongcl_skips: " << error.what() << "\n";
     return 1;
