@@ -196,6 +196,10 @@ PackedScene pack_scene(const Scene& scene) {
   }
   const double largest = std::max({total[0], total[1], total[2]});
   packed.intensity_exponent = largest > 0 ? std::ilogb(largest) : 0;
+  // Reserved: a million lights grown by doubling were copied and faulted in again and again.
+  packed.lights.reserve(scene.lights.size() * kLightStride);
+  packed.shapes.reserve(scene.lights.size() * kShapeStride);
+  packed.kept_lights.reserve(scene.lights.size());
   for (const Light& light : scene.lights) {
     if (light.intensity[0] == 0 && light.intensity[1] == 0 && light.intensity[2] == 0) continue;
     float scaled[3];
