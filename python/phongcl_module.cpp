@@ -746,8 +746,10 @@ PYBIND11_MODULE(_phongcl, m) {
       "                last_frame=1, mode='precise', tolerance=0, aov=False,\n"
       "                culling='automatic', exposure=0, compression='zip')\n\n"
       "Shades frames first_frame..last_frame on a DeviceGroup: patterns with '%04d' (printf's\n"
-      "%d) for the frame number; the next frame is read and the last one written while one is\n"
-      "shaded. Each output is what load_gbuffer, shade and save_image give for that frame.");
+      "%d) for the frame number. EXR frames are read, shaded and written band by band (a\n"
+      "sequence holds bands, not whole frames); PNG and JPEG frames are shaded whole, the next\n"
+      "frame read and the last one written while one is shaded. Each output is what\n"
+      "load_gbuffer, shade and save_image give for that frame.");
   m.def(
       "shade_to_exr",
       [](phongcl::DeviceGroup& devices, const phongcl::GBuffer& gbuffer,
