@@ -99,6 +99,7 @@ HELPER bool all_lanes(maskv m) { return all(m); }
 #define LIGHT_STRIDE PHONGCL_LIGHT_STRIDE
 #define SHAPE_STRIDE PHONGCL_SHAPE_STRIDE
 #define MATERIAL_STRIDE PHONGCL_MATERIAL_STRIDE
+#define MATERIAL_ENTRIES PHONGCL_MATERIAL_ENTRIES
 
 
 // The hardware's estimates of 1/sqrt(x) and 1/x, where the kernel's vectors are whole
@@ -325,6 +326,15 @@ HELPER realv fast_exp2(realv y) {
 // float-float elsewhere, so the bound holds on every device.
 #if !defined(FAST) && !defined(REAL_DOUBLE)
 #define LOBE_RESCUE
+#endif
+
+// Without a colour pass on ka or ks, what skipping lobes needs of a material (its lobe's
+// cosine limit, largest share and whether the rescue can be needed) is the same at every
+// pixel: the host computes it once per material (host/shading/context.cpp,
+// lobe_limits_of) into the material table. With such a pass, each pixel computes it from
+// its own ka and ks.
+#if !defined(NO_SPECULAR) && !defined(AMBIENT_PASS) && !defined(SPECULAR_PASS)
+#define MATERIAL_LOBE_LIMITS
 #endif
 
 #ifndef REAL_DOUBLE
@@ -959,38 +969,30 @@ __kernel void shade(__global const float* restrict position_x,
     const vec3v mirrored_view = {fma(twice_n_dot_v, n.x, -v.x), fma(twice_n_dot_v, n.y, -v.y),
                                  fma(twice_n_dot_v, n.z, -v.z)};
 
-    // Per-lane material coefficients: broadcast when every lane has the same material (the
-    // usual case), else gathered lane by lane (16 x 10 scalar loads).
-    realv ka[3], kd[3], ks[3], shininess;
+    // Per-lane material entries (layout.h): broadcast when every lane has the same
+    // material (the usual case), else gathered lane by lane.
+    realv entry[MATERIAL_ENTRIES];
     const int first_material = material.s0;
     if (all_lanes(TO_MASK(material == first_material))) {
       __global const float* m = materials + first_material * MATERIAL_STRIDE;
-      for (int c = 0; c < 3; ++c) {
-        ka[c] = (realv)m[c];
-        kd[c] = (realv)m[3 + c];
-        ks[c] = (realv)m[6 + c];
-      }
-      shininess = (realv)m[9];
+      for (int e = 0; e < MATERIAL_ENTRIES; ++e) entry[e] = (realv)m[e];
     } else {
-      real lane_ka[3][WIDTH], lane_kd[3][WIDTH], lane_ks[3][WIDTH], lane_alpha[WIDTH];
+      real lane_entry[MATERIAL_ENTRIES][WIDTH];
       int lane_material[WIDTH];
       CAT(vstore, WIDTH)(material, 0, lane_material);
       for (int lane = 0; lane < WIDTH; ++lane) {
         __global const float* m = materials + lane_material[lane] * MATERIAL_STRIDE;
-        for (int c = 0; c < 3; ++c) {
-          lane_ka[c][lane] = m[c];
-          lane_kd[c][lane] = m[3 + c];
-          lane_ks[c][lane] = m[6 + c];
-        }
-        lane_alpha[lane] = m[9];
+        for (int e = 0; e < MATERIAL_ENTRIES; ++e) lane_entry[e][lane] = m[e];
       }
-      for (int c = 0; c < 3; ++c) {
-        ka[c] = CAT(vload, WIDTH)(0, lane_ka[c]);
-        kd[c] = CAT(vload, WIDTH)(0, lane_kd[c]);
-        ks[c] = CAT(vload, WIDTH)(0, lane_ks[c]);
-      }
-      shininess = CAT(vload, WIDTH)(0, lane_alpha);
+      for (int e = 0; e < MATERIAL_ENTRIES; ++e) entry[e] = CAT(vload, WIDTH)(0, lane_entry[e]);
     }
+    realv ka[3], kd[3], ks[3];
+    for (int c = 0; c < 3; ++c) {
+      ka[c] = entry[PHONGCL_MATERIAL_KA + c];
+      kd[c] = entry[PHONGCL_MATERIAL_KD + c];
+      ks[c] = entry[PHONGCL_MATERIAL_KS + c];
+    }
+    const realv shininess = entry[PHONGCL_MATERIAL_SHININESS];
     for (int c = 0; c < 3; ++c) {  // background lanes keep the material's own values
 #ifdef AMBIENT_PASS
       ka[c] *= select((realv)1, ambient_factors[c], geometry);
@@ -1011,6 +1013,12 @@ __kernel void shade(__global const float* restrict position_x,
     // The lobe matters only while s < lobe_s_limit (LOBE_FLOOR): (1 - s)^alpha > floor.
     // In precise, specular_over_ambient = max_c ks_c / (ka_c sum I_c) is a lobe's largest
     // share of the pixel per unit of I_m (see lobe_s_exact).
+#ifdef MATERIAL_LOBE_LIMITS
+    realv lobe_cos_limit = entry[PHONGCL_MATERIAL_COS_LIMIT];
+#ifdef LOBE_RESCUE
+    const realv specular_over_ambient = entry[PHONGCL_MATERIAL_LOBE_SHARE];
+#endif
+#else
     realv ambient_over_specular = (realv)INFINITY;
 #ifdef LOBE_RESCUE
     realv specular_over_ambient = 0;
@@ -1033,6 +1041,7 @@ __kernel void shade(__global const float* restrict position_x,
         (realv)(1 - 1e-4f) *
         fast_exp2(fmin(fast_log2((realv)LOBE_FLOOR * ambient_over_specular) / shininess, (realv)0));
 #endif
+#endif
 #ifdef SHININESS_HALVES
     // Below this base the lobe is under 2^-125 (and its chain would pass through slow
     // subnormals): such lobes count as outside it.
@@ -1050,6 +1059,10 @@ __kernel void shade(__global const float* restrict position_x,
     // largest at s = 1 / (2 alpha - 1) for alpha > 1, 1 at alpha = 1 (and unbounded below):
     // with the scene's brightest light for peak, twice that bound within the budget in every
     // lane means that no light's lobe here can need the rescue, and the loop skips its test.
+#ifdef MATERIAL_LOBE_LIMITS
+    const bool may_need_rescue =
+        any_lane(lobe_lanes & (entry[PHONGCL_MATERIAL_RESCUE] != (realv)0));
+#else
     realv peak_s = (realv)1 / fmax((realv)2 * shininess - 1, (realv)1);
     realv peak_g =
         select(sqrt(peak_s) * fast_exp2((shininess - 1) * fast_log2((realv)1 - peak_s)), (realv)1,
@@ -1059,6 +1072,7 @@ __kernel void shade(__global const float* restrict position_x,
         any_lane(lobe_lanes & ((realv)2 * shininess * (realv)3e-8f * peak_g *
                                    (realv)ambient_intensity[3] * specular_over_ambient >
                                (realv)PHONGCL_PRECISE_LOBE_BUDGET));
+#endif
 #endif
 #endif
 

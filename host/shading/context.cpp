@@ -188,7 +188,41 @@ struct PackedScene {
   double ambient_intensity[4] = {0, 0, 0, 0};
 };
 
-PackedScene pack_scene(const Scene& scene) {
+// What skipping lobes needs of material `m` in `mode` where no colour pass changes its ka
+// or ks (the kernel's MATERIAL_LOBE_LIMITS; with such a pass each pixel computes the same
+// from its own coefficients): the cosine limit, below which cos(theta_r)^alpha <
+// floor x min_c(ka_c / ks_c) (lowered by 1e-4 as the kernel's own estimate is, so that no
+// lobe above the floor is skipped); the lobe's largest share of the pixel,
+// max_c ks_c / (ka_c sum I_c), in float as the kernel forms it (precise); and whether the
+// rescue's test can ever pass: alpha 3e-8 g peak share > budget with twice the largest
+// g(s) = sqrt(s) (1 - s)^(alpha - 1) and the brightest light (precise). `ambient` is
+// PackedScene::ambient_intensity.
+std::array<float, 3> lobe_limits_of(const Material& m, Mode mode, const double ambient[4]) {
+  float ambient_over_specular = std::numeric_limits<float>::infinity(), share = 0;
+  for (int c = 0; c < 3; ++c) {
+    if (m.specular[c] > 0) {
+      ambient_over_specular = std::fmin(ambient_over_specular, m.ambient[c] / m.specular[c]);
+    }
+    share = std::fmax(share, m.specular[c] / (m.ambient[c] * float(ambient[c])));
+  }
+  const double alpha = m.shininess;
+  const float floor = mode == Mode::fast ? PHONGCL_FAST_LOBE_FLOOR : PHONGCL_PRECISE_LOBE_FLOOR;
+  double cos_limit = 0;  // the reference evaluates every lobe
+  if (mode != Mode::reference && alpha > 0) {
+    const double exponent = std::log2(double(floor * ambient_over_specular)) / alpha;
+    cos_limit = (1 - 1e-4) * std::exp2(std::fmin(exponent, 0.0));
+  }
+  if (mode != Mode::precise) return {float(cos_limit), 0.0f, 0.0f};
+  const double peak_s = 1 / std::max(2 * alpha - 1, 1.0);
+  const double peak_g = alpha < 1    ? std::numeric_limits<double>::infinity()
+                        : alpha == 1 ? 1.0
+                                     : std::sqrt(peak_s) * std::pow(1 - peak_s, alpha - 1);
+  const bool rescue =
+      2 * alpha * 3e-8 * peak_g * ambient[3] * double(share) > PHONGCL_PRECISE_LOBE_BUDGET;
+  return {float(cos_limit), share, rescue ? 1.0f : 0.0f};
+}
+
+PackedScene pack_scene(const Scene& scene, Mode mode) {
   PackedScene packed;
   double total[3] = {0, 0, 0};
   for (const Light& light : scene.lights) {
@@ -234,10 +268,11 @@ PackedScene pack_scene(const Scene& scene) {
   }
   packed.materials.reserve(scene.materials.size() * kMaterialStride);
   for (const Material& m : scene.materials) {
-    packed.materials.insert(
-        packed.materials.end(),
-        {m.ambient[0], m.ambient[1], m.ambient[2], m.diffuse[0], m.diffuse[1], m.diffuse[2],
-         m.specular[0], m.specular[1], m.specular[2], m.shininess, 0.0f, 0.0f});
+    const std::array<float, 3> limits = lobe_limits_of(m, mode, packed.ambient_intensity);
+    packed.materials.insert(packed.materials.end(),
+                            {m.ambient[0], m.ambient[1], m.ambient[2], m.diffuse[0], m.diffuse[1],
+                             m.diffuse[2], m.specular[0], m.specular[1], m.specular[2], m.shininess,
+                             limits[0], limits[1], limits[2], 0.0f, 0.0f, 0.0f});
   }
   return packed;
 }
@@ -603,7 +638,7 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
                              std::move(reuse));
     return job;
   }
-  const PackedScene packed = pack_scene(scene);
+  const PackedScene packed = pack_scene(scene, options.mode);
   find_colour_factors(gbuffer, scene, job.factors);
 
   const auto cull_start = std::chrono::steady_clock::now();
@@ -627,11 +662,10 @@ Context::Impl::Job Context::Impl::prepare(const cl::CommandQueue& queue, const G
   try {
     // The program first: if its build fails, no upload from the caller's memory is left
     // in flight behind the exception.
-    build(
-        job,
-        configure_kernel(options.mode, options.aov, !gbuffer.material.empty(), scene,
-                         packed.kept_lights, info, job.settings),
-        stats);
+    build(job,
+          configure_kernel(options.mode, options.aov, !gbuffer.material.empty(), scene,
+                           packed.kept_lights, info, job.settings),
+          stats);
     job.image = output_image(gbuffer, options.aov, job.light_count_aov ? &job.tiles : nullptr,
                              std::move(reuse));
     upload(queue, job, gbuffer, packed, options.mode);
