@@ -37,6 +37,8 @@ mutations=(
   "range window (d/R)^2 instead of (d/R)^4|kernels/phong.cl|clamp((realv)1 - q2 * q2, (realv)0, (realv)1)|clamp((realv)1 - q2, (realv)0, (realv)1)|"
   "culling margin of the wrong sign|host/shading/culling.cpp|return bound < -kMargin * scale;|return bound < kMargin * scale;|"
   "culling range test without its margin, halved|host/shading/culling.cpp|light.range * (1 + kMargin)|light.range * 0.5|"
+  "PoCL's workers never pinned|host/opencl/devices.cpp|setenv(\"POCL_AFFINITY\", \"1\", 0);|(void)0;|PoclPinning.*:DeviceFaults.PoclWorkers*"
+  "PoCL's workers pinned where CPUs are held back|host/opencl/devices.cpp|if (!CPU_ISSET(std::size_t(cpu), &allowed)) return false;|if (!CPU_ISSET(std::size_t(cpu), &allowed)) continue;|PoclPinning.*:DeviceFaults.PoclWorkers*"
   "tile row from the column's shift|kernels/phong.cl|const int tile = (row >> tile_rows_shift) * tiles_x|const int tile = (row >> tile_shift) * tiles_x|Culling.*"
   "shorter tiles' reach test halved|host/shading/culling.cpp|return distance_to_box(position, b.low, b.high) <= double(light.reach);|return distance_to_box(position, b.low, b.high) <= 0.5 * double(light.reach);|Culling.*"
   "shorter tiles' lists not filtered|host/shading/culling.cpp|if (in_reach && r == rows_shift) shorter_lists|if (r == rows_shift) shorter_lists|Culling.ShortRanges*"

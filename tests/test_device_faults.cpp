@@ -1,8 +1,10 @@
 // Device problems (docs/hardening.md): no OpenCL platform, a failing kernel build, and a device
 // without double precision.
 #include <fcntl.h>
+#include <sched.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 
@@ -164,6 +166,64 @@ TEST_F(DeviceFaults, ADeviceWithSmallBuffersShadesInBandsWithTheSameBytes) {
             std::string::npos)
       << refused.err;
   EXPECT_FALSE(fs::exists(out));
+}
+
+// PoCL pins worker i to CPU i under POCL_AFFINITY=1 and aborts the process where it cannot:
+// phongcl sets it only where every online CPU is the process's to run on.
+TEST(PoclPinning, IsSafeOnlyWhereEveryOnlineCpuIsAllowed) {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  CPU_SET(0, &allowed);
+  CPU_SET(1, &allowed);
+  EXPECT_TRUE(pocl_pinning_is_safe(2, allowed));
+  EXPECT_FALSE(pocl_pinning_is_safe(3, allowed));  // CPU 2 is online but not allowed
+  EXPECT_FALSE(pocl_pinning_is_safe(0, allowed));
+  CPU_CLR(0, &allowed);
+  EXPECT_FALSE(pocl_pinning_is_safe(2, allowed));  // taskset -c 1
+}
+
+// The tool says where the workers run; a process held to some CPUs (taskset) keeps
+// them there, and the user's own setting stands.
+TEST_F(DeviceFaults, PoclWorkersArePinnedOnlyWhereEveryCpuIsTheProcesss) {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  ASSERT_EQ(sched_getaffinity(0, sizeof allowed, &allowed), 0);
+  const std::string clean =
+      "env -u POCL_AFFINITY -u POCL_MAX_PTHREAD_COUNT -u POCL_PTHREAD_MIN_THREADS";
+  if (pocl_pinning_is_safe(sysconf(_SC_NPROCESSORS_ONLN), allowed)) {
+    const ToolResult pinned = run_tool("info", dir_, clean);
+    EXPECT_NE(pinned.out.find("worker threads: pinned one to a CPU"), std::string::npos)
+        << pinned.out;
+  }
+  if (sysconf(_SC_NPROCESSORS_ONLN) >= 2 && CPU_ISSET(1, &allowed)) {
+    const ToolResult held = run_tool("info", dir_, clean + " taskset -c 1");
+    EXPECT_NE(held.out.find("worker threads: not pinned"), std::string::npos) << held.out;
+    const std::string out = (dir_ / "o.png").string();
+    EXPECT_EQ(run_tool("demo --out " + out, dir_, clean + " taskset -c 1").exit_code, 0);
+    EXPECT_TRUE(fs::exists(out));
+  }
+  const ToolResult chosen = run_tool("info", dir_, "POCL_AFFINITY=0");
+  EXPECT_NE(chosen.out.find("as the environment says (POCL_AFFINITY=0)"), std::string::npos)
+      << chosen.out;
+}
+
+// Read before main, before any OpenCL call of this process.
+const bool pocl_affinity_unset_at_start = std::getenv("POCL_AFFINITY") == nullptr &&
+                                          std::getenv("POCL_MAX_PTHREAD_COUNT") == nullptr &&
+                                          std::getenv("POCL_PTHREAD_MIN_THREADS") == nullptr;
+
+TEST(PoclPinning, IsAskedForBeforeOpenClStartsWhereSafe) {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  ASSERT_EQ(sched_getaffinity(0, sizeof allowed, &allowed), 0);
+  if (!pocl_affinity_unset_at_start ||
+      !pocl_pinning_is_safe(sysconf(_SC_NPROCESSORS_ONLN), allowed)) {
+    GTEST_SKIP() << "POCL_AFFINITY or a thread count set, or CPUs held back";
+  }
+  (void)all_opencl_devices();
+  const char* affinity = std::getenv("POCL_AFFINITY");
+  ASSERT_NE(affinity, nullptr);
+  EXPECT_STREQ(affinity, "1");
 }
 
 }  // namespace

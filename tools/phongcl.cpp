@@ -1095,6 +1095,9 @@ int run_info() {
     const phongcl::DeviceSettings settings = phongcl::settings_for(device);
     std::printf("  kernel: ISA class %s; %s (%s)\n", phongcl::to_string(settings.isa).c_str(),
                 describe(settings).c_str(), settings.source.c_str());
+    if (device.platform == "Portable Computing Language") {
+      std::printf("  worker threads: %s\n", phongcl::pocl_worker_placement().c_str());
+    }
   }
   return 0;
 }

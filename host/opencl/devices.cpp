@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <mutex>
 #include <string>
 
 namespace phongcl {
@@ -66,9 +67,54 @@ bool is_cpu(const cl::Device& device) {
   return (device.getInfo<CL_DEVICE_TYPE>() & CL_DEVICE_TYPE_CPU) != 0;
 }
 
+// What pin_pocl_workers_by_default did, for pocl_worker_placement().
+std::string& worker_placement() {
+  static std::string placement;
+  return placement;
+}
+
+void pin_pocl_workers_by_default() {
+  for (const char* chosen :
+       {"POCL_AFFINITY", "POCL_MAX_PTHREAD_COUNT", "POCL_PTHREAD_MIN_THREADS"}) {
+    if (const char* value = std::getenv(chosen); value != nullptr) {
+      worker_placement() = std::string("as the environment says (") + chosen + "=" + value + ")";
+      return;
+    }
+  }
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0 ||
+      !pocl_pinning_is_safe(sysconf(_SC_NPROCESSORS_ONLN), allowed)) {
+    worker_placement() = "not pinned: the process may not run on every CPU";
+    return;
+  }
+  setenv("POCL_AFFINITY", "1", 0);
+  worker_placement() = "pinned one to a CPU (POCL_AFFINITY=1, phongcl's default)";
+}
+
+// Once, before the first platform query starts PoCL.
+void decide_pinning() {
+  static std::once_flag decided;
+  std::call_once(decided, pin_pocl_workers_by_default);
+}
+
 }  // namespace
 
+std::string pocl_worker_placement() {
+  decide_pinning();
+  return worker_placement();
+}
+
+bool pocl_pinning_is_safe(long online, const cpu_set_t& allowed) {
+  if (online < 1 || online > CPU_SETSIZE) return false;
+  for (long cpu = 0; cpu < online; ++cpu) {
+    if (!CPU_ISSET(std::size_t(cpu), &allowed)) return false;
+  }
+  return true;
+}
+
 std::vector<cl::Device> all_opencl_devices() {
+  decide_pinning();
   std::vector<cl::Platform> platforms;
   try {
     cl::Platform::get(&platforms);

@@ -32,6 +32,12 @@ struct DeviceInfo {
 // install) when there is no OpenCL platform at all.
 PHONGCL_API std::vector<DeviceInfo> list_devices();
 
+// Where PoCL's CPU worker threads run in this process, as `phongcl info` prints it: pinned
+// one to a CPU (POCL_AFFINITY=1, which phongcl sets before OpenCL starts unless the
+// environment sets POCL_AFFINITY or a thread count, or the process may not run on every
+// CPU: docs/tuning.md), or why not. Fixed by the first call that looks for devices.
+PHONGCL_API std::string pocl_worker_placement();
+
 // The list_devices() index of a device named as --device and PHONGCL_DEVICE name it: a
 // bare index ("1"), or PLATFORM:N, the N-th device of the first platform whose name or
 // ICD suffix starts with PLATFORM, case ignored ("intel:0", "pocl:0", "portable:1").
