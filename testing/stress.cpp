@@ -197,6 +197,15 @@ StressCase spot_case(float inner, float outer, bool on_edge, bool diffuse_only) 
   return c;
 }
 
+// A colour pass `name` of `value` on every other pixel, 1 on the others.
+void add_pass(StressCase& c, const std::string& name, float value) {
+  GBuffer::ColourPass& planes = c.gbuffer.colour_passes[name];
+  for (std::vector<float>* plane : {&planes.r, &planes.g, &planes.b}) {
+    plane->assign(c.gbuffer.pixel_count(), 1.0f);
+    for (std::size_t i = 0; i < plane->size(); i += 2) (*plane)[i] = value;
+  }
+}
+
 }  // namespace
 
 bool StressResult::passed() const {
@@ -254,10 +263,16 @@ std::vector<StressCase> stress_cases() {
     StressCase sharp = specular, chained = specular;
     for (Material& m : sharp.scene.materials) m.shininess = 1000;
     for (Material& m : chained.scene.materials) m.shininess = 24.5f;
+    // With a specular pass each pixel computes its own lobe limits and rescue bound (the
+    // kernel's path without MATERIAL_LOBE_LIMITS), here where the rescue is needed.
+    StressCase passed = sharp;
+    add_pass(passed, "GlossCol", 0.5f);
+    for (Material& m : passed.scene.materials) m.specular_pass = "GlossCol";
     add(std::move(diffuse), "single term", "diffuse only (ka = ks = 0)");
     add(std::move(specular), "single term", "specular only (ka = kd = 0)");
     add(std::move(sharp), "single term", "specular only, shininess 1000");
     add(std::move(chained), "single term", "specular only, shininess 24.5 (a chain)");
+    add(std::move(passed), "single term", "specular only, shininess 1000, through a GlossCol pass");
   }
   for (double cosine : {1e-7, 1e-5, 1e-3}) {
     add(grazing_case(cosine), "grazing", exponent_name("cos(theta_n) about", cosine));
@@ -298,7 +313,13 @@ std::vector<StressCase> stress_cases() {
     four.scene.lights = base_case(8).scene.lights;
     four.scene.lights.resize(4);
     for (Light& light : four.scene.lights) light.intensity = {huge / 4, huge / 4, huge / 4};
+    // The same through a specular pass: each pixel computes its own lobe floor's limit.
+    StressCase passed = one;
+    add_pass(passed, "GlossCol", 0.5f);
+    for (Material& m : passed.scene.materials) m.specular_pass = "GlossCol";
     add(std::move(one), "intensity", "one light near the float maximum");
+    add(std::move(passed), "intensity",
+        "one light near the float maximum, through a GlossCol pass");
     add(std::move(four), "intensity", "four lights summing to the float maximum");
     StressCase tiny = base_case(8);
     for (Light& light : tiny.scene.lights) {
@@ -409,13 +430,7 @@ std::vector<StressCase> stress_cases() {
   for (float value : {0.0f, 1e-30f, 1e30f}) {
     // Every coefficient times a pass of `value` on half the pixels (1 on the others).
     StressCase c = base_case(16);
-    for (const char* pass : {"Emit", "DiffCol", "GlossCol"}) {
-      GBuffer::ColourPass& planes = c.gbuffer.colour_passes[pass];
-      for (std::vector<float>* plane : {&planes.r, &planes.g, &planes.b}) {
-        plane->assign(c.gbuffer.pixel_count(), 1.0f);
-        for (std::size_t i = 0; i < plane->size(); i += 2) (*plane)[i] = value;
-      }
-    }
+    for (const char* pass : {"Emit", "DiffCol", "GlossCol"}) add_pass(c, pass, value);
     for (Material& m : c.scene.materials) {
       m.ambient_pass = "Emit";
       m.diffuse_pass = "DiffCol";
