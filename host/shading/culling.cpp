@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <numeric>
@@ -638,7 +637,8 @@ class RowGroups {
     for (int row = 0; row < kRows && y_begin + row < gbuffer.height; ++row) {
       group(0, row) = scan(x_begin, x_end, y_begin + row, y_begin + row + 1);
     }
-    for (int r = 1; r <= kRowsShift; ++r) {
+    // Levels up to the halves: the whole tile is never tested (its list is the input).
+    for (int r = 1; r < kRowsShift; ++r) {
       for (int i = 0; i < kRows >> r; ++i) {
         merge_into(group(r, i), group(r - 1, 2 * i));
         merge_into(group(r, i), group(r - 1, 2 * i + 1));
@@ -646,7 +646,7 @@ class RowGroups {
     }
   }
 
-  // Rows [i 2^r, (i + 1) 2^r) of the tile; r = kRowsShift is the whole tile.
+  // Rows [i 2^r, (i + 1) 2^r) of the tile, r below kRowsShift.
   TileBounds& group(int r, int i) { return groups_[std::size_t(2 * kRows - (2 * kRows >> r) + i)]; }
 
   // Tests `light` against the groups of levels kRowsShift - 1 down to `lowest` (a group
@@ -673,7 +673,7 @@ class RowGroups {
   }
 
  private:
-  std::array<TileBounds, 2 * kRows - 1> groups_{};
+  std::array<TileBounds, 2 * kRows - 2> groups_{};  // 16 rows, 8 pairs, 4 quarters, 2 halves
 };
 
 // The rows shift of the tiles that costs least, judged on a sample of the square tiles
